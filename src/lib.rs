@@ -1,0 +1,31 @@
+//! # gpsym — rotational symmetry of rigid objects for 6D pose estimation
+//!
+//! gpsym turns the symmetry machinery of ES6D (Mo et al., CVPR 2022) into a library and a CLI.
+//! The modules follow the data's path:
+//!
+//! ```text
+//! mesh file ─► mesh ─► symmetry ─► gp ─► metric ─► so3 / landscape ─► report / plot / viz
+//! ```
+//!
+//! - [`mesh`]: PLY / OBJ / PCD loading with validation, area-weighted sampling, centroid, diameter.
+//! - [`symmetry`]: the axis × order search, the robust symmetry test, group closure, the category.
+//! - [`gp`]: grouped primitives per category (paper style and ES6D-compatible style).
+//! - [`metric`]: AGPD, MGPD, ADD, ADD-S, MSSD, rotation / translation error.
+//! - [`so3`]: super-Fibonacci and Hopf-grid samplers, covering radius, neighbour graph.
+//! - [`landscape`]: a distance over SO(3), greedy descent, minima and their classification.
+//! - [`bop`]: BOP `models_info.json` symmetries.
+//! - [`report`]: the JSON report of `gpsym analyze`.
+#![warn(missing_docs)]
+
+pub mod bop;
+pub mod error;
+pub mod gp;
+pub mod landscape;
+pub mod mesh;
+pub mod metric;
+pub mod report;
+pub mod so3;
+pub mod symmetry;
+pub mod util;
+
+pub use error::{Error, Result};

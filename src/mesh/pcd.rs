@@ -1,0 +1,6 @@
+//! (being written)
+use super::Mesh;
+use crate::error::MeshProblem;
+pub(crate) fn parse_pcd(_bytes: &[u8]) -> Result<Mesh, MeshProblem> {
+    Err(MeshProblem::UnsupportedFormat)
+}

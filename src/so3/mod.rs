@@ -1,0 +1,5 @@
+//! SO(3) and S² sampling.
+
+mod sphere;
+
+pub use sphere::fibonacci_sphere;

@@ -1,0 +1,17 @@
+//! Rotational symmetry analysis: ES6D's Steps 1–3, done robustly.
+//!
+//! Entry points:
+//! - [`analyze`]: mesh in, [`SymmetryAnalysis`] out (axes with order / continuity, the group,
+//!   the paper's [`Category`]).
+//! - [`SymmetrySet`]: the set of rotations (about the centroid) that leave the object unchanged,
+//!   with membership and distance queries, as the landscape validation needs them.
+
+mod category;
+mod search;
+mod set;
+mod test;
+
+pub use category::Category;
+pub use search::{analyze, AnalysisOptions, SymmetryAnalysis, SymmetryAxis};
+pub use set::SymmetrySet;
+pub use test::{SymmetryTest, TestStats};
