@@ -10,6 +10,8 @@ use std::collections::HashMap;
 pub struct SurfaceSamples {
     /// The sample positions.
     pub points: Vec<Point3<f64>>,
+    /// Unit normal of the face each sample lies on (empty for point clouds).
+    pub normals: Vec<Vector3<f64>>,
 }
 
 /// Principal axes of the sampled surface about its centroid.
@@ -37,7 +39,7 @@ impl Mesh {
                 }
                 pts.truncate(n);
             }
-            return SurfaceSamples { points: pts };
+            return SurfaceSamples { points: pts, normals: Vec::new() };
         }
         let mut cumulative = Vec::with_capacity(self.faces.len());
         let mut total = 0.0;
@@ -47,6 +49,7 @@ impl Mesh {
             cumulative.push(total);
         }
         let mut points = Vec::with_capacity(n);
+        let mut normals = Vec::with_capacity(n);
         for _ in 0..n {
             let u: f64 = rng.random::<f64>() * total;
             let idx = cumulative.partition_point(|&c| c < u).min(self.faces.len() - 1);
@@ -55,8 +58,9 @@ impl Mesh {
             let r2: f64 = rng.random();
             let p = a.coords * (1.0 - r1) + b.coords * (r1 * (1.0 - r2)) + c.coords * (r1 * r2);
             points.push(Point3::from(p));
+            normals.push((b - a).cross(&(c - a)).try_normalize(0.0).unwrap_or_else(Vector3::z));
         }
-        SurfaceSamples { points }
+        SurfaceSamples { points, normals }
     }
 
     /// True when every undirected edge is shared by exactly two faces (a closed surface).

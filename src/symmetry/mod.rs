@@ -8,10 +8,12 @@
 
 mod category;
 mod search;
+pub mod refine;
 mod set;
-mod test;
+pub mod test;
+
 
 pub use category::Category;
-pub use search::{analyze, AnalysisOptions, SymmetryAnalysis, SymmetryAxis};
+pub use search::{analyze, close_group, AnalysisOptions, SymmetryAnalysis, SymmetryAxis, SymmetryCriteria};
 pub use set::SymmetrySet;
 pub use test::{SymmetryTest, TestStats};

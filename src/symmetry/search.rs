@@ -1,49 +1,598 @@
-//! The axis × order search (placeholder while being written).
+//! The axis × order search: candidates from the inertia structure, screening, refinement,
+//! order determination, group closure and the category.
+
+use super::refine::{perpendicular_basis, refine_line, AxisLine};
+use super::test::{SymmetryTest, TestStats};
 use super::{Category, SymmetrySet};
 use crate::mesh::Mesh;
-use crate::Result;
-use nalgebra::{Point3, Unit, Vector3};
+use crate::{Error, Result};
+use nalgebra::{Point3, Unit, UnitQuaternion, Vector3};
+use rayon::prelude::*;
+use std::f64::consts::{PI, TAU};
+
+/// When a rotation counts as a symmetry (distances in units of the diameter).
+///
+/// A rotation passes when the moved surface lands on the surface *at the sampling noise level*
+/// except for localised features: the median distance stays near the noise floor, few points fall
+/// in the band of moderate (1–4 % of d) deviation that a systematic mismatch fills, and the points
+/// that deviate strongly are a minority. See docs/symmetry-test.md for the calibration.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct SymmetryCriteria {
+    /// Largest median distance, as a multiple of the noise floor.
+    pub max_median_over_floor: f64,
+    /// Absolute floor of the median test (units of d), for very finely sampled objects.
+    pub min_median: f64,
+    /// Largest share of points in the moderate band (1 %–4 % of d).
+    pub max_moderate_share: f64,
+    /// Smallest share of points within 4 % of d.
+    pub min_within_4pct: f64,
+    /// Continuous axes: smallest share of points within 4 % of d at generic angles.
+    pub continuous_min_within_4pct: f64,
+    /// Largest distance of the axis line from the centroid (units of d): features heavy enough
+    /// to pull the centroid off the axis are not small local features.
+    pub max_axis_offset: f64,
+    /// Continuous axes: largest share of the surface whose normal leans more than
+    /// `slip_angle_deg` into the direction of motion (0 for a surface of revolution).
+    pub max_slip_share: f64,
+    /// Continuous axes: the lean angle of the slippage test, degrees.
+    pub slip_angle_deg: f64,
+    /// Continuous axes: largest median distance at generic angles, as a multiple of the noise floor.
+    pub continuous_max_median_over_floor: f64,
+}
+
+impl Default for SymmetryCriteria {
+    fn default() -> Self {
+        SymmetryCriteria {
+            max_median_over_floor: 2.0,
+            min_median: 0.002,
+            max_moderate_share: 0.16,
+            min_within_4pct: 0.92,
+            continuous_min_within_4pct: 0.85,
+            max_axis_offset: 0.015,
+            max_slip_share: 0.30,
+            slip_angle_deg: 5.0,
+            continuous_max_median_over_floor: 3.0,
+        }
+    }
+}
+
+impl SymmetryCriteria {
+    /// True when `s` (with noise floor `floor`) is a symmetry.
+    pub fn passes(&self, s: &TestStats, floor: f64) -> bool {
+        s.median <= (self.max_median_over_floor * floor).max(self.min_median)
+            && (s.within_4pct - s.within_1pct) <= self.max_moderate_share
+            && s.within_4pct >= self.min_within_4pct
+    }
+
+    /// The looser distance test applied at generic angles once the slippage test has shown the
+    /// surface to be one of revolution (small systematic deviations of a nearly round body are
+    /// accepted; features are still bounded by `min_within_4pct`).
+    pub fn passes_continuous(&self, s: &TestStats, floor: f64) -> bool {
+        s.median <= (self.continuous_max_median_over_floor * floor).max(self.min_median) && s.within_4pct >= self.continuous_min_within_4pct
+    }
+}
 
 /// Options of [`analyze`].
 #[derive(Debug, Clone)]
 pub struct AnalysisOptions {
-    /// Orders above this count as continuous (paper's ρ).
+    /// Orders above this count as continuous (the paper's ρ, default 6).
     pub rho: u32,
+    /// Largest finite order searched (default 24); an axis passing every order up to it and
+    /// generic angles is truly continuous (`order: None`).
+    pub max_order: u32,
+    /// Target (k-d tree) sample count.
+    pub n_target: usize,
+    /// Probe sample count.
+    pub n_probe: usize,
+    /// Sampling seed; the analysis is deterministic for a seed.
+    pub seed: u64,
+    /// The symmetry decision.
+    pub criteria: SymmetryCriteria,
 }
+
 impl Default for AnalysisOptions {
     fn default() -> Self {
-        AnalysisOptions { rho: 6 }
+        AnalysisOptions {
+            rho: 6,
+            max_order: 24,
+            n_target: 100_000,
+            n_probe: 4000,
+            seed: 7,
+            criteria: SymmetryCriteria::default(),
+        }
     }
 }
-/// One symmetry axis line.
-#[derive(Debug, Clone)]
+
+/// One symmetry axis line (e and −e are one line).
+#[derive(Debug, Clone, serde::Serialize)]
 pub struct SymmetryAxis {
-    /// Unit direction.
+    /// Unit direction (sign canonicalised: first non-zero component positive, largest first).
     pub axis: Unit<Vector3<f64>>,
-    /// A point on the axis line.
+    /// A point on the axis line, in the mesh frame and unit.
     pub point: Point3<f64>,
-    /// Measured order, `None` for a truly continuous axis.
+    /// Measured order; `None` for a truly continuous axis.
     pub order: Option<u32>,
-    /// Treated as continuous (order > ρ or truly continuous).
+    /// Treated as continuous: order > ρ, or truly continuous.
     pub continuous: bool,
-    /// Residual distance at the symmetry.
+    /// Mean distance of the moved surface at the axis's generator rotation, in the mesh unit.
     pub residual: f64,
 }
+
 /// The result of [`analyze`].
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize)]
 pub struct SymmetryAnalysis {
-    /// Centroid.
+    /// The rotation centre (centroid), mesh frame and unit.
     pub centroid: Point3<f64>,
-    /// Diameter.
+    /// Which centroid was used.
+    pub centroid_kind: crate::mesh::CentroidKind,
+    /// BOP diameter (largest vertex distance), mesh unit.
     pub diameter: f64,
-    /// Axes.
+    /// Every symmetry axis line, sorted (continuous first, then by order descending, then by direction).
     pub axes: Vec<SymmetryAxis>,
-    /// Category.
+    /// The paper's category.
     pub category: Category,
-    /// Symmetry set.
+    /// The symmetry set for validation (continuous axes as circles).
     pub set: SymmetrySet,
+    /// The finite rotation group found (all elements, identity first), about `centroid` —
+    /// axes with order > ρ keep their finite rotations here.
+    pub group: Vec<UnitQuaternion<f64>>,
+    /// Sampling noise floor (units of d).
+    pub noise_floor: f64,
 }
-/// Analyzes a mesh.
-pub fn analyze(_mesh: &Mesh, _opts: &AnalysisOptions) -> Result<SymmetryAnalysis> {
-    Err(crate::Error::Analysis("not yet".into()))
+
+/// One raw detection before grouping.
+#[derive(Debug, Clone)]
+struct Detection {
+    line: AxisLine,
+    order: Option<u32>,
+    residual: f64,
+}
+
+/// Finds every rotational symmetry of `mesh`, its category and its symmetry set.
+pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> {
+    if opts.max_order < 2 || opts.rho < 1 {
+        return Err(Error::InvalidOption("max_order must be ≥ 2 and rho ≥ 1".into()));
+    }
+    let (centroid, centroid_kind) = mesh.centroid();
+    let diameter = mesh.diameter();
+    if !(diameter > 0.0) {
+        return Err(Error::mesh(&mesh.source, crate::error::MeshProblem::ZeroExtent));
+    }
+    let test = SymmetryTest::new(mesh, centroid, diameter, opts.n_target, opts.n_probe, opts.seed);
+    let ctx = Ctx { test: &test, opts };
+
+    // Spherical: generic rotations about generic axes all pass.
+    let generic: Vec<UnitQuaternion<f64>> = [(0.3, 0.5, 0.8, 1.1), (-0.7, 0.2, 0.4, 2.3), (0.1, -0.9, 0.3, 0.7)]
+        .iter()
+        .map(|&(x, y, z, a)| UnitQuaternion::from_axis_angle(&Unit::new_normalize(Vector3::new(x, y, z)), a))
+        .collect();
+    if generic.iter().all(|r| ctx.passes(r, &Vector3::zeros())) {
+        return Ok(SymmetryAnalysis {
+            centroid,
+            centroid_kind,
+            diameter,
+            axes: Vec::new(),
+            category: Category::Spherical,
+            set: SymmetrySet {
+                center: centroid,
+                discrete: vec![UnitQuaternion::identity()],
+                continuous_axis: None,
+                spherical: true,
+            },
+            group: vec![UnitQuaternion::identity()],
+            noise_floor: test.noise_floor,
+        });
+    }
+
+    let pa = mesh.sample_surface(opts.n_probe, opts.seed ^ 0x51).principal_axes(&centroid);
+    let detections = ctx.search(&pa);
+    let n_lines = detections.len();
+    // Axis lines of several axes must meet in one point: the centroid. A lone axis keeps its
+    // refined position.
+    let detections: Vec<Detection> = if n_lines == 1 {
+        detections.into_iter().filter_map(|d| ctx.refine_offset(d)).collect()
+    } else {
+        detections
+    };
+    Ok(ctx.assemble(mesh, centroid, centroid_kind, diameter, detections))
+}
+
+struct Ctx<'a> {
+    test: &'a SymmetryTest,
+    opts: &'a AnalysisOptions,
+}
+
+const SCREEN_PROBES: usize = 256;
+const SCREEN_CAP: f64 = 0.03;
+/// Screening keeps candidates whose truncated mean is below this; true symmetries of T-LESS sit
+/// below 0.01 even on the unrefined grid, generic rotations above 0.014.
+const SCREEN_MAX: f64 = 0.016;
+/// After refinement a line whose truncated mean exceeds this is dropped before the full test.
+const REFINED_MAX: f64 = 0.012;
+const MAX_SEEDS: usize = 10;
+const REFINE_PROBES: usize = 800;
+const REFINE_CAP: f64 = 0.03;
+
+impl Ctx<'_> {
+    fn stats(&self, r: &UnitQuaternion<f64>, offset: &Vector3<f64>) -> TestStats {
+        self.test.stats(r, offset)
+    }
+
+    fn passes(&self, r: &UnitQuaternion<f64>, offset: &Vector3<f64>) -> bool {
+        // Cheap rejection first: a clear non-symmetry needs only a few hundred probe points.
+        if self.test.truncated_mean(r, offset, 400, REFINE_CAP, 2.0 * REFINED_MAX) > 1.5 * REFINED_MAX {
+            return false;
+        }
+        self.opts.criteria.passes(&self.stats(r, offset), self.test.noise_floor)
+    }
+
+    fn rot(line: &AxisLine, angle: f64) -> UnitQuaternion<f64> {
+        UnitQuaternion::from_axis_angle(&line.dir, angle)
+    }
+
+    /// Candidate axis directions with the orders worth testing, from the inertia structure:
+    /// every symmetry maps the principal axes onto themselves, so with three distinct variances
+    /// only 2-fold flips about the principal axes are possible; with one degenerate pair, any
+    /// order about the unique axis and flips in the degenerate plane; with full degeneracy,
+    /// anything (searched over a hemisphere).
+    fn search(&self, pa: &crate::mesh::PrincipalAxes) -> Vec<Detection> {
+        let v = pa.variances;
+        let scale = v[2].max(1e-300);
+        let tau = 0.12;
+        let deg01 = (v[1] - v[0]) / scale < tau;
+        let deg12 = (v[2] - v[1]) / scale < tau;
+        let all_orders: Vec<u32> = (2..=self.opts.max_order).collect();
+        let mut candidates: Vec<(Unit<Vector3<f64>>, Vec<u32>)> = Vec::new();
+        let cone = |e: &Unit<Vector3<f64>>, orders: &[u32], out: &mut Vec<(Unit<Vector3<f64>>, Vec<u32>)>| {
+            out.push((*e, orders.to_vec()));
+            let (u, w) = perpendicular_basis(e);
+            for ring in [0.05f64, 0.10, 0.15] {
+                let n = (ring * 60.0) as usize;
+                for k in 0..n {
+                    let phi = TAU * k as f64 / n as f64;
+                    let d = e.into_inner() + (u.into_inner() * phi.cos() + w.into_inner() * phi.sin()) * ring;
+                    out.push((Unit::new_normalize(d), orders.to_vec()));
+                }
+            }
+        };
+        let circle = |e: &Unit<Vector3<f64>>, out: &mut Vec<(Unit<Vector3<f64>>, Vec<u32>)>| {
+            let (u, w) = perpendicular_basis(e);
+            for k in 0..360 {
+                let phi = PI * k as f64 / 360.0;
+                out.push((Unit::new_normalize(u.into_inner() * phi.cos() + w.into_inner() * phi.sin()), vec![2]));
+            }
+        };
+        match (deg01, deg12) {
+            (true, true) => {
+                for d in crate::so3::fibonacci_sphere(6000).into_iter().filter(|d| d.z > 0.0 || (d.z == 0.0 && d.y >= 0.0)) {
+                    candidates.push((Unit::new_normalize(d), vec![2, 3, 4, 5, 6]));
+                }
+                for a in &pa.axes {
+                    cone(a, &all_orders, &mut candidates);
+                }
+            }
+            (true, false) => {
+                cone(&pa.axes[2], &all_orders, &mut candidates);
+                circle(&pa.axes[2], &mut candidates);
+            }
+            (false, true) => {
+                cone(&pa.axes[0], &all_orders, &mut candidates);
+                circle(&pa.axes[0], &mut candidates);
+            }
+            (false, false) => {
+                for a in &pa.axes {
+                    cone(a, &[2], &mut candidates);
+                }
+            }
+        }
+        // Screen: the best order per candidate direction by a cheap truncated mean.
+        let screened: Vec<(Unit<Vector3<f64>>, f64, u32)> = candidates
+            .par_iter()
+            .filter_map(|(dir, orders)| {
+                let line = AxisLine { dir: *dir, offset: Vector3::zeros() };
+                let best = orders
+                    .iter()
+                    .map(|&n| -> (f64, u32) {
+                        let r = Self::rot(&line, TAU / n as f64);
+                        let quick = self.test.truncated_mean(&r, &line.offset, 48, SCREEN_CAP, 2.0 * SCREEN_MAX);
+                        if quick > 2.0 * SCREEN_MAX {
+                            return (f64::INFINITY, n);
+                        }
+                        (self.test.truncated_mean(&r, &line.offset, SCREEN_PROBES, SCREEN_CAP, SCREEN_MAX), n)
+                    })
+                    .fold((f64::INFINITY, 0), |a, b| if b.0 < a.0 { b } else { a });
+                (best.0 < SCREEN_MAX).then_some((*dir, best.0, best.1))
+            })
+            .collect();
+        if std::env::var("GPSYM_DEBUG").is_ok() {
+            eprintln!("variances {:?} deg01 {deg01} deg12 {deg12} candidates {} screened {}", v, candidates.len(), screened.len());
+        }
+        // Cluster unsigned directions (best first), then refine and decide each cluster.
+        let mut order: Vec<usize> = (0..screened.len()).collect();
+        order.sort_by(|&a, &b| screened[a].1.total_cmp(&screened[b].1).then(a.cmp(&b)));
+        let mut seeds: Vec<(Unit<Vector3<f64>>, u32)> = Vec::new();
+        for i in order {
+            let d = screened[i].0;
+            if seeds.iter().all(|s| s.0.dot(&d).abs() < (8f64).to_radians().cos()) {
+                seeds.push((d, screened[i].2));
+                if seeds.len() == MAX_SEEDS {
+                    break;
+                }
+            }
+        }
+        let mut out: Vec<Detection> = seeds.par_iter().filter_map(|&(d, n)| self.redetect(d, n)).collect();
+        // Refinement can pull two seeds onto one line: keep the better.
+        out.sort_by(|a, b| a.residual.total_cmp(&b.residual));
+        let mut unique: Vec<Detection> = Vec::new();
+        for d in out {
+            if unique.iter().all(|u| u.line.dir.dot(&d.line.dir).abs() < (3f64).to_radians().cos()) {
+                unique.push(d);
+            }
+        }
+        unique
+    }
+
+    /// Refines an axis direction (screened best at order `screen_order`) and decides its order.
+    fn redetect(&self, dir: Unit<Vector3<f64>>, screen_order: u32) -> Option<Detection> {
+        let start = AxisLine { dir, offset: Vector3::zeros() };
+        let mut angle_set = self.refinement_angles(&start);
+        let seed_angle = TAU / screen_order.max(2) as f64;
+        if !angle_set.iter().any(|a| (a - seed_angle).abs() < 1e-9) {
+            angle_set.push(seed_angle);
+        }
+        let (line, score) = refine_line(self.test, start, &angle_set, false, REFINE_PROBES, REFINE_CAP, 0.02);
+        if std::env::var("GPSYM_DEBUG").is_ok() {
+            eprintln!("redetect {:?} angles {:?} refined {:?} score {score}", dir.as_ref(), angle_set, line.dir.as_ref());
+        }
+        if score > 2.0 * REFINED_MAX {
+            return None;
+        }
+        let line = AxisLine { dir: canonical(line.dir), offset: line.offset };
+        if score <= REFINED_MAX {
+            if let Some(d) = self.decide_order(line) {
+                return Some(d);
+            }
+        }
+        // The centroid can sit off the axis (asymmetric features shift the mass): move the line.
+        let (line, score) = refine_line(self.test, line, &angle_set, true, REFINE_PROBES, REFINE_CAP, 0.005);
+        if score > REFINED_MAX {
+            return None;
+        }
+        let line = AxisLine { dir: canonical(line.dir), offset: line.offset };
+        self.decide_order(line)
+    }
+
+    /// Final refinement of a lone axis: the line may move off the centroid.
+    fn refine_offset(&self, d: Detection) -> Option<Detection> {
+        let angles = match d.order {
+            None => vec![PI, TAU / 3.0, 1.0],
+            Some(n) => vec![TAU / n as f64],
+        };
+        let (line, _) = refine_line(self.test, d.line, &angles, true, REFINE_PROBES, REFINE_CAP, 0.003);
+        let line = AxisLine { dir: canonical(line.dir), offset: line.offset };
+        self.decide_order(line).or(Some(d))
+    }
+
+    /// The angles to refine a line on: the passing ones among 180°, 120°, 90° (large angles
+    /// constrain the axis best), else the largest passing angle 2π/n.
+    fn refinement_angles(&self, line: &AxisLine) -> Vec<f64> {
+        let screen = |n: u32| {
+            let a = TAU / n as f64;
+            self.test.truncated_mean(&Self::rot(line, a), &line.offset, SCREEN_PROBES, SCREEN_CAP, SCREEN_MAX) < SCREEN_MAX
+        };
+        let large: Vec<f64> = [2u32, 3, 4].iter().filter(|&&n| screen(n)).map(|&n| TAU / n as f64).collect();
+        if !large.is_empty() {
+            return large;
+        }
+        (5..=self.opts.max_order).find(|&n| screen(n)).map(|n| vec![TAU / n as f64]).unwrap_or_default()
+    }
+
+    /// The order of a refined line: the passing orders, the continuous test, and closure (every
+    /// power of the generator must pass).
+    fn decide_order(&self, line: AxisLine) -> Option<Detection> {
+        let max = self.opts.max_order;
+        if line.offset.norm() > self.opts.criteria.max_axis_offset {
+            return None;
+        }
+        let passing: Vec<u32> = (2..=max).filter(|&n| self.passes(&Self::rot(&line, TAU / n as f64), &line.offset)).collect();
+        let may_be_continuous = self.test.slip_share(&line.dir, &line.offset, self.opts.criteria.slip_angle_deg.to_radians()).is_some_and(|s| s <= self.opts.criteria.max_slip_share);
+        if std::env::var("GPSYM_DEBUG").is_ok() {
+            eprintln!("decide {:?} off {:?} passing {:?} stats2 {:?}", line.dir.as_ref(), line.offset, passing, self.stats(&Self::rot(&line, PI), &line.offset));
+        }
+        if passing.is_empty() && !may_be_continuous {
+            return None;
+        }
+        let generic = [137.507_764f64.to_radians(), 1.0, TAU / (2 * max + 1) as f64, 0.3];
+        let residual_at = |a: f64| self.stats(&Self::rot(&line, a), &line.offset).mean;
+        let crit = &self.opts.criteria;
+        let continuous = match self.test.slip_share(&line.dir, &line.offset, crit.slip_angle_deg.to_radians()) {
+            Some(slip) => {
+                slip <= crit.max_slip_share
+                    && generic.iter().all(|&a| crit.passes_continuous(&self.stats(&Self::rot(&line, a), &line.offset), self.test.noise_floor))
+            }
+            // Point clouds: no normals, so every generic angle must pass the strict test.
+            None => generic.iter().all(|&a| self.passes(&Self::rot(&line, a), &line.offset)),
+        };
+        if std::env::var("GPSYM_DEBUG").is_ok() {
+            for a in generic {
+                eprintln!("  generic {:.1}deg {:?} slip {:?}", a.to_degrees(), self.stats(&Self::rot(&line, a), &line.offset), self.test.slip_share(&line.dir, &line.offset, crit.slip_angle_deg.to_radians()));
+            }
+        }
+        if continuous {
+            return Some(Detection { line, order: None, residual: residual_at(generic[0]) });
+        }
+        // Largest passing order whose every power passes (a group); else the next one down.
+        for &n in passing.iter().rev() {
+            let powers_ok = (2..=n / 2).all(|k| {
+                let a = TAU * k as f64 / n as f64;
+                gcd(k, n) != 1 && passing.contains(&(n / gcd(k, n))) || self.passes(&Self::rot(&line, a), &line.offset)
+            });
+            if powers_ok {
+                return Some(Detection { line, order: Some(n), residual: residual_at(TAU / n as f64) });
+            }
+        }
+        None
+    }
+
+    fn assemble(
+        &self,
+        _mesh: &Mesh,
+        centroid: Point3<f64>,
+        centroid_kind: crate::mesh::CentroidKind,
+        diameter: f64,
+        detections: Vec<Detection>,
+    ) -> SymmetryAnalysis {
+        let rho = self.opts.rho;
+        let to_point = |d: &Detection| centroid + d.line.offset * diameter;
+        let mut continuous_line = detections.iter().find(|d| d.order.is_none()).cloned();
+        let mut axes: Vec<SymmetryAxis> = Vec::new();
+        let mut group = vec![UnitQuaternion::identity()];
+        let mut flips: Vec<&Detection> = Vec::new();
+
+        if let Some(c) = &continuous_line {
+            // With a continuous axis, the only other symmetries are perpendicular flips.
+            flips = detections
+                .iter()
+                .filter(|d| d.order == Some(2) && d.line.dir.dot(&c.line.dir).abs() < (5f64).to_radians().sin())
+                .collect();
+            axes.push(SymmetryAxis { axis: c.line.dir, point: to_point(c), order: None, continuous: true, residual: c.residual * diameter });
+            if let Some(f) = flips.first() {
+                group.push(UnitQuaternion::from_axis_angle(&f.line.dir, PI));
+                axes.push(SymmetryAxis { axis: f.line.dir, point: centroid, order: Some(2), continuous: false, residual: f.residual * diameter });
+            }
+        } else {
+            // Discrete: close the group generated by every detected axis, verify each element,
+            // dropping the weakest generator until the closure holds.
+            let mut gens: Vec<Detection> = detections.clone();
+            gens.sort_by(|a, b| a.residual.total_cmp(&b.residual));
+            loop {
+                let generators: Vec<UnitQuaternion<f64>> = gens
+                    .iter()
+                    .filter_map(|d| d.order.map(|n| UnitQuaternion::from_axis_angle(&d.line.dir, TAU / n as f64)))
+                    .collect();
+                let closed = close_group(&generators, 240);
+                let offset = if gens.len() == 1 { gens[0].line.offset } else { Vector3::zeros() };
+                let ok = closed.as_ref().map(|g| g.iter().skip(1).all(|r| self.passes(r, &offset))).unwrap_or(false);
+                if ok || gens.is_empty() {
+                    group = closed.unwrap_or_else(|| vec![UnitQuaternion::identity()]);
+                    break;
+                }
+                gens.pop();
+            }
+            axes = axes_of_group(&group, rho)
+                .into_iter()
+                .map(|(dir, n)| {
+                    let det = gens.iter().find(|d| d.line.dir.dot(&dir).abs() > (3f64).to_radians().cos());
+                    let point = match (gens.len(), det) {
+                        (1, Some(d)) => to_point(d),
+                        _ => centroid,
+                    };
+                    let offset = (point - centroid) / diameter;
+                    let residual = self.stats(&UnitQuaternion::from_axis_angle(&dir, TAU / n as f64), &offset).mean * diameter;
+                    SymmetryAxis { axis: dir, point, order: Some(n), continuous: n > rho, residual }
+                })
+                .collect();
+            // A finite order above ρ counts as continuous (paper): the validation set treats it as a circle.
+            if let Some(a) = axes.iter().find(|a| a.continuous) {
+                continuous_line = Some(Detection {
+                    line: AxisLine { dir: a.axis, offset: (a.point - centroid) / diameter },
+                    order: a.order,
+                    residual: a.residual / diameter,
+                });
+            }
+        }
+        sort_axes(&mut axes);
+        let n_lines = axes.len();
+        let n_cont = axes.iter().filter(|a| a.continuous).count();
+        let category = Category::from_counts(2 * n_lines, 2 * n_cont);
+        let set = match (&continuous_line, category) {
+            (Some(c), Category::Continuous | Category::ContinuousWithFlips) => {
+                let mut discrete = vec![UnitQuaternion::identity()];
+                if let Some(flip) = axes.iter().find(|a| !a.continuous && a.order == Some(2) && a.axis.dot(&c.line.dir).abs() < 0.1) {
+                    discrete.push(UnitQuaternion::from_axis_angle(&flip.axis, PI));
+                }
+                SymmetrySet { center: centroid + c.line.offset * diameter, discrete, continuous_axis: Some(c.line.dir), spherical: false }
+            }
+            _ => SymmetrySet {
+                center: axes.first().map(|a| a.point).filter(|_| n_lines == 1).unwrap_or(centroid),
+                discrete: group.clone(),
+                continuous_axis: None,
+                spherical: category == Category::Spherical,
+            },
+        };
+        let _ = flips;
+        SymmetryAnalysis { centroid, centroid_kind, diameter, axes, category, set, group, noise_floor: self.test.noise_floor }
+    }
+}
+
+fn gcd(a: u32, b: u32) -> u32 {
+    if b == 0 {
+        a
+    } else {
+        gcd(b, a % b)
+    }
+}
+
+/// Sign convention for an axis line: the component of largest magnitude is positive.
+fn canonical(d: Unit<Vector3<f64>>) -> Unit<Vector3<f64>> {
+    let v = d.into_inner();
+    let imax = (0..3).max_by(|&a, &b| v[a].abs().total_cmp(&v[b].abs())).unwrap_or(0);
+    if v[imax] < 0.0 {
+        Unit::new_unchecked(-v)
+    } else {
+        d
+    }
+}
+
+/// Closes the group generated by `generators` (quaternions merged within 1e-3 rad); `None` when it
+/// exceeds `max_size` elements (not a finite group within tolerance).
+pub fn close_group(generators: &[UnitQuaternion<f64>], max_size: usize) -> Option<Vec<UnitQuaternion<f64>>> {
+    let mut elements = vec![UnitQuaternion::identity()];
+    let same = |a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>| a.angle_to(b) < 2e-2;
+    let mut frontier = elements.clone();
+    while !frontier.is_empty() {
+        let mut next = Vec::new();
+        for e in &frontier {
+            for g in generators {
+                let p = g * e;
+                if !elements.iter().any(|x| same(x, &p)) {
+                    elements.push(p);
+                    next.push(p);
+                    if elements.len() > max_size {
+                        return None;
+                    }
+                }
+            }
+        }
+        frontier = next;
+    }
+    Some(elements)
+}
+
+/// The axis lines of a finite group with the order of each (number of elements about that line, + 1).
+fn axes_of_group(group: &[UnitQuaternion<f64>], _rho: u32) -> Vec<(Unit<Vector3<f64>>, u32)> {
+    let mut lines: Vec<(Unit<Vector3<f64>>, u32)> = Vec::new();
+    for g in group.iter() {
+        if g.angle() < 1e-3 {
+            continue;
+        }
+        let Some(axis) = g.axis() else { continue };
+        let axis = canonical(axis);
+        match lines.iter_mut().find(|(l, _)| l.dot(&axis).abs() > 0.9995) {
+            Some((_, n)) => *n += 1,
+            None => lines.push((axis, 2)),
+        }
+    }
+    lines
+}
+
+fn sort_axes(axes: &mut [SymmetryAxis]) {
+    axes.sort_by(|a, b| {
+        let key = |x: &SymmetryAxis| (if x.order.is_none() { 0 } else { 1 }, std::cmp::Reverse(x.order.unwrap_or(u32::MAX)));
+        key(a)
+            .cmp(&key(b))
+            .then_with(|| b.axis.z.total_cmp(&a.axis.z))
+            .then_with(|| b.axis.y.total_cmp(&a.axis.y))
+            .then_with(|| b.axis.x.total_cmp(&a.axis.x))
+    });
 }

@@ -1,7 +1,264 @@
-//! The symmetry test (placeholder while being written).
-/// The test.
-#[derive(Debug, Clone)]
-pub struct SymmetryTest;
-/// Statistics.
-#[derive(Debug, Clone)]
-pub struct TestStats;
+//! The symmetry test: how well a rotated copy of the surface lands on the surface.
+//!
+//! A dense set of area-weighted surface samples is put in a k-d tree (the *target*); a second,
+//! independent sample set (the *probe*) is moved by the candidate rotation and each moved probe
+//! point's distance to the nearest target point is taken. Distances are expressed as fractions of
+//! the object's diameter, so every threshold is relative to the object (docs/symmetry-test.md).
+
+use crate::mesh::Mesh;
+use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use nalgebra::{Point3, UnitQuaternion, Vector3};
+
+/// Precomputed target tree and probe samples for one object.
+pub struct SymmetryTest {
+    /// Centre of rotation (the centroid), in the mesh's unit.
+    pub center: Point3<f64>,
+    /// Object diameter, in the mesh's unit.
+    pub diameter: f64,
+    tree: ImmutableKdTree<f32, 3>,
+    /// Probe points relative to `center`, in units of the diameter.
+    probe: Vec<Vector3<f32>>,
+    /// Face normals of the probe points (empty for point clouds).
+    probe_normals: Vec<Vector3<f32>>,
+    /// Median nearest-target distance of an unmoved probe point (the sampling noise floor), in
+    /// units of the diameter.
+    pub noise_floor: f64,
+}
+
+impl std::fmt::Debug for SymmetryTest {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SymmetryTest")
+            .field("center", &self.center)
+            .field("diameter", &self.diameter)
+            .field("n_probe", &self.probe.len())
+            .field("noise_floor", &self.noise_floor)
+            .finish()
+    }
+}
+
+/// Distribution of the moved-probe distances, in units of the diameter.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct TestStats {
+    /// Mean distance.
+    pub mean: f64,
+    /// Median distance.
+    pub median: f64,
+    /// 90th percentile.
+    pub p90: f64,
+    /// Largest distance.
+    pub max: f64,
+    /// Share of probe points within 1 % of the diameter.
+    pub within_1pct: f64,
+    /// Share of probe points within 2 % of the diameter.
+    pub within_2pct: f64,
+    /// Share of probe points within 4 % of the diameter.
+    pub within_4pct: f64,
+}
+
+impl SymmetryTest {
+    /// Builds the test from `n_target` target and `n_probe` probe samples of the surface.
+    pub fn new(mesh: &Mesh, center: Point3<f64>, diameter: f64, n_target: usize, n_probe: usize, seed: u64) -> Self {
+        let scale = 1.0 / diameter;
+        let to_local = |p: &Point3<f64>| ((p - center) * scale).cast::<f32>();
+        let target = mesh.sample_surface(n_target, seed);
+        let mut target_pts: Vec<[f32; 3]> = target.points.iter().map(|p| to_local(p).into()).collect();
+        if mesh.is_point_cloud() {
+            // A point cloud is its own target; duplicates are harmless.
+            target_pts = mesh.vertices.iter().map(|p| to_local(p).into()).collect();
+        }
+        let probe_src = mesh.sample_surface(n_probe, seed ^ 0x9e37_79b9_7f4a_7c15);
+        let probe: Vec<Vector3<f32>> = probe_src.points.iter().map(to_local).collect();
+        let probe_normals: Vec<Vector3<f32>> = probe_src.normals.iter().map(|n| n.cast::<f32>()).collect();
+        // ImmutableKdTree construction only fails on an empty slice, which validation excludes.
+        let tree = match ImmutableKdTree::new_from_slice(&target_pts) {
+            Ok(t) => t,
+            Err(_) => ImmutableKdTree::new_from_slice(&[[0f32; 3]]).unwrap_or_else(|_| unreachable!()),
+        };
+        let mut test = SymmetryTest {
+            center,
+            diameter,
+            tree,
+            probe,
+            probe_normals,
+            noise_floor: 0.0,
+        };
+        let mut d0 = test.distances(&UnitQuaternion::identity(), &Vector3::zeros(), usize::MAX);
+        test.noise_floor = median(&mut d0);
+        test
+    }
+
+    /// Number of probe points.
+    pub fn n_probe(&self) -> usize {
+        self.probe.len()
+    }
+
+    /// Nearest-target distance (units of the diameter) of the first `n` probe points after the
+    /// rotation `r` about the line through `center + offset` (offset in units of the diameter).
+    pub fn distances(&self, r: &UnitQuaternion<f64>, offset: &Vector3<f64>, n: usize) -> Vec<f64> {
+        let m = r.to_rotation_matrix().matrix().cast::<f32>();
+        let o = offset.cast::<f32>();
+        let shift = o - m * o;
+        self.probe
+            .iter()
+            .take(n)
+            .map(|p| {
+                let q = m * p + shift;
+                let hit = self.tree.query(&[q.x, q.y, q.z]).nearest_one::<SquaredEuclidean<f32>>().execute();
+                (hit.distance as f64).sqrt()
+            })
+            .collect()
+    }
+
+    /// Mean of `min(d, cap)` over the first `n` probe points: a smooth, outlier-robust score for
+    /// refinement and screening. Stops early (returning a value above `abort`) once the partial
+    /// sum can no longer end below `abort`.
+    pub fn truncated_mean(&self, r: &UnitQuaternion<f64>, offset: &Vector3<f64>, n: usize, cap: f64, abort: f64) -> f64 {
+        let m = r.to_rotation_matrix().matrix().cast::<f32>();
+        let o = offset.cast::<f32>();
+        let shift = o - m * o;
+        let n = n.min(self.probe.len()).max(1);
+        let budget = abort * n as f64;
+        let mut sum = 0.0;
+        for p in self.probe.iter().take(n) {
+            let q = m * p + shift;
+            let hit = self.tree.query(&[q.x, q.y, q.z]).nearest_one::<SquaredEuclidean<f32>>().execute();
+            sum += (hit.distance as f64).sqrt().min(cap);
+            if sum > budget {
+                return sum / n as f64 + abort;
+            }
+        }
+        sum / n as f64
+    }
+
+    /// Slippage test for a continuous rotation about the line through `center + offset` along
+    /// `axis`: the share of probe points whose surface normal has a tangential component
+    /// |n · t| > sin(`angle_rad`), t the unit direction of motion under the rotation. A surface of
+    /// revolution has none (its normals are perpendicular to the motion; Gelfand & Guibas' slippage).
+    /// Points within 1 % of d of the axis are skipped. `None` for point clouds (no normals).
+    pub fn slip_share(&self, axis: &Vector3<f64>, offset: &Vector3<f64>, angle_rad: f64) -> Option<f64> {
+        if self.probe_normals.len() != self.probe.len() || self.probe.is_empty() {
+            return None;
+        }
+        let e = axis.cast::<f32>();
+        let o = offset.cast::<f32>();
+        let limit = angle_rad.sin() as f32;
+        let (mut total, mut slipping) = (0usize, 0usize);
+        for (p, n) in self.probe.iter().zip(&self.probe_normals) {
+            let t = e.cross(&(p - o));
+            let tn = t.norm();
+            if tn < 0.01 {
+                continue;
+            }
+            total += 1;
+            if (n.dot(&t) / tn).abs() > limit {
+                slipping += 1;
+            }
+        }
+        Some(if total == 0 { 0.0 } else { slipping as f64 / total as f64 })
+    }
+
+    /// Full distance statistics for a rotation about the line through `center + offset`.
+    pub fn stats(&self, r: &UnitQuaternion<f64>, offset: &Vector3<f64>) -> TestStats {
+        let mut d = self.distances(r, offset, usize::MAX);
+        stats_of(&mut d)
+    }
+}
+
+fn median(d: &mut [f64]) -> f64 {
+    if d.is_empty() {
+        return 0.0;
+    }
+    d.sort_by(f64::total_cmp);
+    d[d.len() / 2]
+}
+
+/// Statistics of a distance sample (sorted in place).
+pub fn stats_of(d: &mut [f64]) -> TestStats {
+    if d.is_empty() {
+        return TestStats::default();
+    }
+    d.sort_by(f64::total_cmp);
+    let n = d.len() as f64;
+    let q = |p: f64| d[((p * (d.len() - 1) as f64).round() as usize).min(d.len() - 1)];
+    let within = |t: f64| d.partition_point(|&x| x <= t) as f64 / n;
+    TestStats {
+        mean: d.iter().sum::<f64>() / n,
+        median: q(0.5),
+        p90: q(0.9),
+        max: d[d.len() - 1],
+        within_1pct: within(0.01),
+        within_2pct: within(0.02),
+        within_4pct: within(0.04),
+    }
+}
+
+/// A connected region of probe points that do not land on the surface.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct OutlierCluster {
+    /// Share of all probe points in the cluster.
+    pub share: f64,
+    /// Largest distance of a member from the cluster's mean, in units of the diameter.
+    pub radius: f64,
+    /// Mean deviation of the members, in units of the diameter.
+    pub mean_deviation: f64,
+}
+
+impl SymmetryTest {
+    /// Probe points (relative to the centre, units of the diameter).
+    pub fn probe_points(&self) -> &[Vector3<f32>] {
+        &self.probe
+    }
+
+    /// Connected regions (single linkage with `link` in units of the diameter) of the probe points
+    /// whose distance in `d` (from [`SymmetryTest::distances`] over all probes) exceeds `threshold`.
+    /// Sorted by share, largest first.
+    pub fn outlier_clusters(&self, d: &[f64], threshold: f64, link: f64) -> Vec<OutlierCluster> {
+        let idx: Vec<usize> = (0..d.len().min(self.probe.len())).filter(|&i| d[i] > threshold).collect();
+        if idx.is_empty() {
+            return Vec::new();
+        }
+        let pts: Vec<[f32; 3]> = idx.iter().map(|&i| self.probe[i].into()).collect();
+        let Ok(tree) = ImmutableKdTree::<f32, 3>::new_from_slice(&pts) else {
+            return Vec::new();
+        };
+        let mut parent: Vec<usize> = (0..pts.len()).collect();
+        fn find(p: &mut [usize], mut i: usize) -> usize {
+            while p[i] != i {
+                p[i] = p[p[i]];
+                i = p[i];
+            }
+            i
+        }
+        let r2 = (link * link) as f32;
+        for (i, p) in pts.iter().enumerate() {
+            for hit in tree.query(p).within::<SquaredEuclidean<f32>>(r2).unsorted().execute() {
+                let j = hit.item as usize;
+                let (a, b) = (find(&mut parent, i), find(&mut parent, j));
+                if a != b {
+                    parent[a.max(b)] = a.min(b);
+                }
+            }
+        }
+        let mut groups: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
+        for i in 0..pts.len() {
+            let root = find(&mut parent, i);
+            groups.entry(root).or_default().push(i);
+        }
+        let n_probe = self.probe.len() as f64;
+        let mut out: Vec<OutlierCluster> = groups
+            .values()
+            .map(|members| {
+                let mean: Vector3<f32> = members.iter().map(|&i| Vector3::from(pts[i])).sum::<Vector3<f32>>() / members.len() as f32;
+                let radius = members.iter().map(|&i| (Vector3::from(pts[i]) - mean).norm()).fold(0.0f32, f32::max) as f64;
+                let mean_deviation = members.iter().map(|&i| d[idx[i]]).sum::<f64>() / members.len() as f64;
+                OutlierCluster {
+                    share: members.len() as f64 / n_probe,
+                    radius,
+                    mean_deviation,
+                }
+            })
+            .collect();
+        out.sort_by(|a, b| b.share.total_cmp(&a.share));
+        out
+    }
+}

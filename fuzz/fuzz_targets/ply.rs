@@ -1,0 +1,13 @@
+//! Fuzzes the PLY reader: any bytes must give a mesh or an error, never a panic, a hang or a
+//! huge allocation. Validation runs on whatever parses, since it indexes vertices by face.
+#![no_main]
+
+use gpsym::mesh::{Format, Mesh};
+use libfuzzer_sys::fuzz_target;
+use std::path::Path;
+
+fuzz_target!(|data: &[u8]| {
+    if let Ok(mesh) = Mesh::from_bytes(data, Format::Ply, Path::new("fuzz.ply")) {
+        let _ = mesh.validate();
+    }
+});

@@ -1,0 +1,514 @@
+//! The k-nearest-neighbour graph of a rotation set under the geodesic metric (q ≡ −q).
+
+use nalgebra::UnitQuaternion;
+use rayon::prelude::*;
+
+use super::kdtree::{dist2, insert_sorted, KdTree};
+use super::rotation::canonical_coords;
+
+/// Extra candidates fetched beyond k + 1, so that near-ties at the k-th place can be ordered
+/// by index.
+const EXTRA: usize = 2;
+/// Candidate radius of a leaf = RADIUS_DM·d_m(c) + RADIUS_RHO·ρ (see `Ctx::leaf`).
+const RADIUS_DM: f32 = 1.25;
+const RADIUS_RHO: f32 = 1.0;
+/// Squared-chord slack that covers the f32 rounding of the tree: coordinates are rounded by
+/// ≤ 6e-8 and the f32 squared distance has a relative error of a few 1e-7.
+fn tie_slack(d2: f64) -> f64 {
+    1e-6 * d2 + 1e-7
+}
+/// Below this many samples the graph is built by a linear scan.
+const BRUTE_FORCE_MAX: usize = 64;
+/// Flag bit marking a mirrored (−q) copy in the tree.
+const MIRROR: u32 = 1 << 31;
+/// Mirror band = this many times the expected k-th-neighbour chord.
+const BAND_FACTOR: f64 = 3.0;
+
+/// For every sample, the indices of its `k` nearest other samples under the geodesic metric of
+/// SO(3) (θ = 2·acos|⟨q_i, q_j⟩|, so q and −q are the same rotation and distances wrap
+/// correctly at θ = π).
+///
+/// Lists are sorted by increasing distance; exact ties are ordered by index, so the graph is
+/// fully deterministic (distances are re-ranked in f64; ties are resolved among all candidates
+/// within the f32 tree's rounding slack of the k-th distance). Other samples at the same
+/// rotation (duplicates) count as neighbours; the sample itself never does. When there are
+/// fewer than k + 1 samples, each list holds all n − 1 others.
+///
+/// **Method.** Samples are put in their canonical hemisphere (w ≥ 0) and stored in a 4-D f32
+/// k-d tree, together with mirrored copies −q of the samples in the band w < δ, where δ is 3×
+/// the expected k-th-neighbour chord for a uniform set of this size. A canonical neighbour
+/// outside the band has its antipode at w ≤ −δ, i.e. at chord ≥ δ from any canonical query,
+/// so one k-NN query per sample is exact whenever its k-th chord is ≤ δ; otherwise (sparse or
+/// clustered sets) the sample is also queried as −q and the results merged. Queries run in
+/// tree order on rayon. Sample indices are `u32`; at most 2³¹ − 1 samples are used.
+///
+/// # Examples
+///
+/// ```
+/// use gpsym::so3::{geodesic_angle, super_fibonacci, Neighbours};
+///
+/// let q = super_fibonacci(2000);
+/// let nb = Neighbours::build(&q, 12);
+/// assert_eq!(nb.k(), 12);
+/// let first = nb.neighbours(0);
+/// assert_eq!(first.len(), 12);
+/// let d0 = geodesic_angle(&q[0], &q[first[0] as usize]);
+/// let d11 = geodesic_angle(&q[0], &q[first[11] as usize]);
+/// assert!(d0 <= d11);
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct Neighbours {
+    k: usize,
+    indices: Vec<u32>,
+}
+
+impl Neighbours {
+    /// Builds the k-nearest-neighbour lists of `samples`.
+    pub fn build(samples: &[UnitQuaternion<f64>], k: usize) -> Neighbours {
+        let n = samples.len().min((MIRROR - 1) as usize);
+        let samples = &samples[..n];
+        let k_eff = k.min(n.saturating_sub(1));
+        if k_eff == 0 {
+            return Neighbours {
+                k: 0,
+                indices: Vec::new(),
+            };
+        }
+        let prof = std::env::var("GPS_PROF").is_ok();
+        let t0 = std::time::Instant::now();
+        let canon: Vec<[f64; 4]> = samples.par_iter().map(canonical_coords).collect();
+        let mut indices = vec![0u32; n * k_eff];
+        if n <= BRUTE_FORCE_MAX {
+            indices
+                .par_chunks_mut(k_eff)
+                .enumerate()
+                .for_each(|(i, out)| brute_force_row(&canon, i, out));
+            return Neighbours { k: k_eff, indices };
+        }
+
+        // Expected k-th neighbour rotation angle for a uniform set: (θ − sin θ)/π ≈ θ³/(6π) = k/n.
+        let theta_k = (6.0 * std::f64::consts::PI * k_eff as f64 / n as f64).cbrt();
+        let band = BAND_FACTOR * 2.0 * (0.25 * theta_k.min(std::f64::consts::PI)).sin();
+        let mut entries: Vec<(u32, [f32; 4])> = Vec::with_capacity(n + n / 4);
+        for (i, c) in canon.iter().enumerate() {
+            let p = c.map(|x| x as f32);
+            entries.push((i as u32, p));
+            if c[3] < band {
+                entries.push((i as u32 | MIRROR, p.map(|x| -x)));
+            }
+        }
+        if prof { eprintln!("entries {:?} n_entries {}", t0.elapsed(), entries.len()); }
+        let leaf: usize = std::env::var("GPS_LEAF").ok().and_then(|v| v.parse().ok()).unwrap_or(24);
+        let tree = KdTree::with_leaf_size(entries, leaf);
+        if prof { eprintln!("tree {:?}", t0.elapsed()); }
+        let band2 = band * band;
+
+        // Canonical samples in tree order (for memory locality of the queries).
+        let order: Vec<u32> = tree
+            .ids()
+            .iter()
+            .copied()
+            .filter(|id| id & MIRROR == 0)
+            .collect();
+        let fetch = k_eff + 1 + EXTRA;
+        let leaves = tree.leaf_ranges();
+        let ids = tree.ids();
+        let pts = tree.points();
+        let mut rows = vec![0u32; n * k_eff];
+        {
+            // One output chunk per leaf: its canonical samples, in tree order.
+            let mut chunks: Vec<&mut [u32]> = Vec::with_capacity(leaves.len());
+            let mut rest: &mut [u32] = &mut rows;
+            for &(lo, hi) in &leaves {
+                let count = ids[lo..hi].iter().filter(|id| *id & MIRROR == 0).count();
+                let (a, b) = std::mem::take(&mut rest).split_at_mut(count * k_eff);
+                chunks.push(a);
+                rest = b;
+            }
+            let ctx = Ctx {
+                tree: &tree,
+                canon: &canon,
+                k: k_eff,
+                fetch,
+                band2,
+            };
+            chunks
+                .into_par_iter()
+                .zip(leaves.par_iter())
+                .for_each_init(Scratch::default, |scratch, (chunk, &(lo, hi))| {
+                    ctx.leaf(lo, hi, pts, ids, chunk, scratch)
+                });
+        }
+        if prof { eprintln!("queries {:?} leaves {} cand/leaf {} both {} tie {} miss {}", t0.elapsed(), STAT_LEAF.load(std::sync::atomic::Ordering::Relaxed), STAT_CAND.load(std::sync::atomic::Ordering::Relaxed) as f64 / STAT_LEAF.load(std::sync::atomic::Ordering::Relaxed) as f64, STAT_BOTH.load(std::sync::atomic::Ordering::Relaxed), STAT_TIE.load(std::sync::atomic::Ordering::Relaxed), STAT_MISS.load(std::sync::atomic::Ordering::Relaxed)); }
+        // Position of each sample in `order`, then gather into index order.
+        let mut pos = vec![0u32; n];
+        for (p, &id) in order.iter().enumerate() {
+            if let Some(slot) = pos.get_mut(id as usize) {
+                *slot = p as u32;
+            }
+        }
+        indices
+            .par_chunks_mut(k_eff)
+            .zip(pos.par_iter())
+            .for_each(|(out, &p)| {
+                let start = p as usize * k_eff;
+                if let Some(src) = rows.get(start..start + k_eff) {
+                    out.copy_from_slice(src);
+                }
+            });
+        if prof { eprintln!("gather {:?}", t0.elapsed()); }
+        Neighbours { k: k_eff, indices }
+    }
+
+    /// The neighbour count per sample (`min(k, n − 1)`).
+    pub fn k(&self) -> usize {
+        self.k
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.indices.len().checked_div(self.k).unwrap_or(0)
+    }
+
+    /// True when there are no lists (no samples, or a single sample, or k = 0).
+    pub fn is_empty(&self) -> bool {
+        self.indices.is_empty()
+    }
+
+    /// The neighbours of sample `i`, nearest first; empty when `i` is out of range.
+    pub fn neighbours(&self, i: usize) -> &[u32] {
+        let start = i.saturating_mul(self.k);
+        self.indices
+            .get(start..start.saturating_add(self.k))
+            .unwrap_or(&[])
+    }
+
+    /// All lists, row-major (`len() × k()`).
+    pub fn as_flat(&self) -> &[u32] {
+        &self.indices
+    }
+}
+
+static STAT_CAND: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+static STAT_LEAF: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+static STAT_BOTH: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+static STAT_MISS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+static STAT_TIE: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+/// Shared state of the all-k-NN pass.
+struct Ctx<'a> {
+    tree: &'a KdTree<4>,
+    canon: &'a [[f64; 4]],
+    k: usize,
+    fetch: usize,
+    band2: f64,
+}
+
+/// Per-thread buffers.
+#[derive(Default)]
+struct Scratch {
+    found: Vec<(f32, u32)>,
+    cand: Vec<(f64, u32)>,
+    cpos: [Vec<f32>; 4],
+    cid: Vec<u32>,
+    cdist: Vec<f32>,
+    order: Vec<(f32, u32)>,
+}
+
+impl Ctx<'_> {
+    /// Neighbour lists of the canonical samples of one leaf [lo, hi).
+    ///
+    /// All of them share one candidate set: with c the centroid of the leaf's samples, ρ their
+    /// largest distance to c and d_m(c) the distance from c to its m-th nearest tree point,
+    /// every sample p has d_m(p) ≤ d_m(c) + ρ, so its m nearest lie within d_m(c) + 2ρ of c.
+    fn leaf(
+        &self,
+        lo: usize,
+        hi: usize,
+        pts: &[[f32; 4]],
+        ids: &[u32],
+        chunk: &mut [u32],
+        s: &mut Scratch,
+    ) {
+        let queries: Vec<usize> = (lo..hi).filter(|&p| ids[p] & MIRROR == 0).collect();
+        if queries.is_empty() {
+            return;
+        }
+        let mut c = [0f32; 4];
+        for &p in &queries {
+            for (ci, x) in c.iter_mut().zip(pts[p]) {
+                *ci += x;
+            }
+        }
+        let inv = 1.0 / queries.len() as f32;
+        c = c.map(|x| x * inv);
+        let rho = queries
+            .iter()
+            .map(|&p| dist2(&pts[p], &c).sqrt())
+            .fold(0f32, f32::max);
+        self.tree.nearest_n(&c, self.fetch, &mut s.found);
+        let radius = if s.found.len() < self.fetch {
+            f32::INFINITY
+        } else {
+            let d_m = s.found.last().map_or(f32::INFINITY, |x| x.0.sqrt());
+            (RADIUS_DM * d_m + RADIUS_RHO * rho) * (1.0 + 1e-5) + 1e-6
+        };
+        s.order.clear();
+        self.tree
+            .visit_within(&c, radius * radius, |pos, d2| s.order.push((d2, pos as u32)));
+        s.order
+            .sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        for v in s.cpos.iter_mut() {
+            v.clear();
+        }
+        s.cid.clear();
+        s.cdist.clear();
+        for &(d2, pos) in &s.order {
+            let pos = pos as usize;
+            for (d, v) in s.cpos.iter_mut().enumerate() {
+                v.push(pts[pos][d]);
+            }
+            s.cid.push(ids[pos]);
+            s.cdist.push(d2.sqrt());
+        }
+        STAT_CAND.fetch_add(s.cid.len(), std::sync::atomic::Ordering::Relaxed);
+        STAT_LEAF.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        for (row, &p) in chunk.chunks_mut(self.k).zip(&queries) {
+            let q = pts[p];
+            let e = dist2(&q, &c).sqrt();
+            s.found.clear();
+            let mut worst = f32::INFINITY;
+            let mut worst_sqrt = f32::INFINITY;
+            {
+                let [x, y, z, w] = &s.cpos;
+                for j in 0..s.cid.len() {
+                    // Candidates are sorted by distance δ from c, and ‖x − p‖ ≥ δ − e.
+                    if s.cdist[j] - e > worst_sqrt {
+                        break;
+                    }
+                    let (a, b, cc, ee) = (x[j] - q[0], y[j] - q[1], z[j] - q[2], w[j] - q[3]);
+                    let d = a * a + b * b + cc * cc + ee * ee;
+                    if d <= worst {
+                        insert_sorted(&mut s.found, (d, s.cid[j]), self.fetch);
+                        if s.found.len() == self.fetch {
+                            worst = s.found[self.fetch - 1].0;
+                            worst_sqrt = worst.sqrt() * (1.0 + 1e-6) + 1e-7;
+                        }
+                    }
+                }
+            }
+            // Exact only if the ball of radius d_m(p) around p lies inside the candidate ball.
+            let covered = s.found.len() == self.fetch && worst.sqrt() + e <= radius * (1.0 - 1e-5);
+            if !covered {
+                STAT_MISS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                self.tree.nearest_n(&q, self.fetch, &mut s.found);
+            }
+            self.finish_row(ids[p] as usize, row, s);
+        }
+    }
+
+    /// Re-ranks the f32 candidates in `s.found` in f64 for sample `i`, handles the rare
+    /// cross-equator and tie cases with extra tree queries, and writes the row.
+    fn finish_row(&self, i: usize, row: &mut [u32], s: &mut Scratch) {
+        let Some(qi) = self.canon.get(i) else { return };
+        let qf = qi.map(|x| x as f32);
+        let qm = qf.map(|x| -x);
+        let k = self.k;
+        s.cand.clear();
+        let mut last = s.found.last().map_or(f32::INFINITY, |x| x.0);
+        let mut full = s.found.len() == self.fetch;
+        push_candidates(&s.found, i, self.canon, &mut s.cand);
+        let mut kth = s.cand.get(k - 1).map_or(f64::INFINITY, |c| c.0);
+        let mut both_signs = false;
+        if kth + 2.0 * tie_slack(kth) > self.band2 {
+            // A neighbour may sit across the equator outside the band: query −q as well.
+            both_signs = true;
+            STAT_BOTH.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            self.tree.nearest_n(&qm, self.fetch, &mut s.found);
+            last = last.min(s.found.last().map_or(f32::INFINITY, |x| x.0));
+            full = full || s.found.len() == self.fetch;
+            push_candidates(&s.found, i, self.canon, &mut s.cand);
+            kth = s.cand.get(k - 1).map_or(f64::INFINITY, |c| c.0);
+        }
+        // The fetched set might end inside a tie band of the k-th distance: gather everything
+        // up to it (plus slack) and re-rank.
+        if full && (last as f64) <= kth + tie_slack(kth) {
+            let r2 = (kth + 2.0 * tie_slack(kth)) as f32;
+            STAT_TIE.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            s.cand.clear();
+            s.found.clear();
+            self.tree.within(&qf, r2, &mut s.found);
+            if both_signs {
+                self.tree.within(&qm, r2, &mut s.found);
+            }
+            push_candidates(&s.found, i, self.canon, &mut s.cand);
+        }
+        for (slot, c) in row.iter_mut().zip(s.cand.iter()) {
+            *slot = c.1;
+        }
+    }
+}
+
+/// Adds tree results (minus the query sample itself) as f64-ranked candidates, then sorts by
+/// (distance, index) and removes repeated indices.
+fn push_candidates(
+    found: &[(f32, u32)],
+    self_index: usize,
+    canon: &[[f64; 4]],
+    cand: &mut Vec<(f64, u32)>,
+) {
+    for &(_, raw) in found {
+        let j = raw & !MIRROR;
+        if j as usize == self_index {
+            continue;
+        }
+        let (Some(a), Some(b)) = (canon.get(self_index), canon.get(j as usize)) else {
+            continue;
+        };
+        cand.push((chord2(a, b), j));
+    }
+    sort_dedup(cand);
+}
+
+/// Squared chord between the nearer signs of two canonical quaternions, in f64.
+fn chord2(a: &[f64; 4], b: &[f64; 4]) -> f64 {
+    let mut minus = 0.0;
+    let mut plus = 0.0;
+    for k in 0..4 {
+        minus += (a[k] - b[k]) * (a[k] - b[k]);
+        plus += (a[k] + b[k]) * (a[k] + b[k]);
+    }
+    minus.min(plus)
+}
+
+/// Sorts candidates by (distance, index) and drops repeated indices (q and −q of one sample).
+fn sort_dedup(c: &mut Vec<(f64, u32)>) {
+    c.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let mut seen_last: Option<u32> = None;
+    c.retain(|x| {
+        // Duplicated indices carry the same f64 distance, so they are adjacent after sorting.
+        let keep = seen_last != Some(x.1);
+        seen_last = Some(x.1);
+        keep
+    });
+}
+
+fn brute_force_row(canon: &[[f64; 4]], i: usize, out: &mut [u32]) {
+    let Some(qi) = canon.get(i) else { return };
+    let mut cand: Vec<(f64, u32)> = canon
+        .iter()
+        .enumerate()
+        .filter(|(j, _)| *j != i)
+        .map(|(j, qj)| (chord2(qi, qj), j as u32))
+        .collect();
+    sort_dedup(&mut cand);
+    for (slot, c) in out.iter_mut().zip(cand.iter()) {
+        *slot = c.1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::so3::{geodesic_angle, hopf_grid, super_fibonacci};
+
+    fn brute(samples: &[UnitQuaternion<f64>], k: usize) -> Vec<Vec<u32>> {
+        let canon: Vec<[f64; 4]> = samples.iter().map(canonical_coords).collect();
+        (0..samples.len())
+            .map(|i| {
+                let mut row = vec![0u32; k];
+                brute_force_row(&canon, i, &mut row);
+                row
+            })
+            .collect()
+    }
+
+    #[test]
+    fn matches_brute_force_super_fibonacci() {
+        let q = super_fibonacci(3000);
+        let nb = Neighbours::build(&q, 14);
+        let bf = brute(&q, 14);
+        for (i, row) in bf.iter().enumerate() {
+            assert_eq!(nb.neighbours(i), &row[..], "sample {i}");
+        }
+    }
+
+    #[test]
+    fn matches_brute_force_on_hopf_ties() {
+        // The Hopf grid has many exactly equal distances: ties must be ordered by index.
+        let q = hopf_grid(1);
+        let nb = Neighbours::build(&q, 16);
+        let bf = brute(&q, 16);
+        let mut mismatched = 0;
+        for (i, row) in bf.iter().enumerate() {
+            if nb.neighbours(i) != &row[..] {
+                mismatched += 1;
+            }
+        }
+        assert_eq!(mismatched, 0);
+    }
+
+    #[test]
+    fn neighbour_distances_and_symmetry() {
+        let n = 20_000;
+        let q = super_fibonacci(n);
+        let k = 12;
+        let nb = Neighbours::build(&q, k);
+        assert_eq!(nb.len(), n);
+        // Expected k-NN radius for a uniform set: vol(ball θ) = (θ − sin θ)/π ≈ k/n.
+        let mut max_d = 0.0f64;
+        let mut symmetric = 0usize;
+        for i in 0..n {
+            let row = nb.neighbours(i);
+            assert_eq!(row.len(), k);
+            let mut prev = 0.0;
+            for &j in row {
+                assert_ne!(j as usize, i);
+                let d = geodesic_angle(&q[i], &q[j as usize]);
+                assert!(d + 1e-12 >= prev, "sorted");
+                prev = d;
+                max_d = max_d.max(d);
+                if nb.neighbours(j as usize).contains(&(i as u32)) {
+                    symmetric += 1;
+                }
+            }
+        }
+        // Covering radius at 2·10⁴ ≈ 1.4 × 6.3°; the 12th neighbour is within ~2.5× of it.
+        assert!(max_d.to_degrees() < 20.0, "max neighbour distance {}", max_d.to_degrees());
+        let frac = symmetric as f64 / (n * k) as f64;
+        assert!(frac > 0.8, "symmetric fraction {frac}");
+    }
+
+    #[test]
+    fn antipodal_identification() {
+        // Rotations by ±(π − ε) about one axis are 2ε apart; a sign flip must not matter.
+        let axis = nalgebra::Vector3::z_axis();
+        let eps = 0.01;
+        let mut q: Vec<UnitQuaternion<f64>> = super_fibonacci(500);
+        let a = q.len();
+        q.push(UnitQuaternion::from_axis_angle(&axis, std::f64::consts::PI - eps));
+        q.push(UnitQuaternion::from_axis_angle(&axis, -(std::f64::consts::PI - eps)));
+        let b = q.len() - 1;
+        // And an explicit −q copy of sample 3.
+        q.push(UnitQuaternion::new_unchecked(-q[3].into_inner()));
+        let c = q.len() - 1;
+        let nb = Neighbours::build(&q, 6);
+        assert_eq!(nb.neighbours(a)[0] as usize, b);
+        assert_eq!(nb.neighbours(b)[0] as usize, a);
+        assert_eq!(nb.neighbours(3)[0] as usize, c);
+        assert_eq!(nb.neighbours(c)[0] as usize, 3);
+    }
+
+    #[test]
+    fn small_and_degenerate_inputs() {
+        assert!(Neighbours::build(&[], 5).is_empty());
+        assert!(Neighbours::build(&[UnitQuaternion::identity()], 5).is_empty());
+        let q = super_fibonacci(5);
+        let nb = Neighbours::build(&q, 10);
+        assert_eq!(nb.k(), 4);
+        assert_eq!(nb.neighbours(2).len(), 4);
+        assert!(nb.neighbours(99).is_empty());
+        // Deterministic.
+        let q = super_fibonacci(5000);
+        assert_eq!(Neighbours::build(&q, 8), Neighbours::build(&q, 8));
+    }
+}
