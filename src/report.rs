@@ -1,1 +1,240 @@
-//! (being written)
+//! The JSON report of `gpsym analyze` (a contract; see docs/report-schema.md) and the per-file
+//! driver that produces it.
+
+use crate::gp::{GpOptions, GroupedPrimitives};
+use crate::mesh::Mesh;
+use crate::symmetry::{analyze, AnalysisOptions, Category, SymmetryAnalysis};
+use crate::Result;
+use nalgebra::{Matrix3, UnitQuaternion};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::time::Instant;
+
+/// Length unit of a mesh.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Unit {
+    /// Millimetres (BOP models).
+    Mm,
+    /// Metres.
+    M,
+}
+
+impl Unit {
+    /// Millimetres per unit.
+    pub fn to_mm(self) -> f64 {
+        match self {
+            Unit::Mm => 1.0,
+            Unit::M => 1000.0,
+        }
+    }
+
+    /// The unit guessed from an object's diameter: objects handled in pose estimation are
+    /// 1 cm – 2 m, so a diameter above 5 reads as millimetres.
+    pub fn guess(diameter: f64) -> Unit {
+        if diameter > 5.0 {
+            Unit::Mm
+        } else {
+            Unit::M
+        }
+    }
+}
+
+/// One symmetry axis line in the report.
+#[derive(Debug, Clone, Serialize)]
+pub struct SymmetryEntry {
+    /// Unit direction.
+    pub axis: [f64; 3],
+    /// A point on the axis line (mesh unit).
+    pub point: [f64; 3],
+    /// Order, `null` for a truly continuous axis.
+    pub order: Option<u32>,
+    /// Treated as continuous (order > ρ or truly continuous).
+    pub continuous: bool,
+    /// Mean surface distance at the axis's generator rotation (mesh unit).
+    pub residual: f64,
+}
+
+/// A BOP continuous symmetry.
+#[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
+pub struct BopContinuous {
+    /// Axis direction.
+    pub axis: [f64; 3],
+    /// A point on the axis (mm).
+    pub offset: [f64; 3],
+}
+
+/// Symmetries in BOP's `models_info.json` convention (mm; identity left out).
+#[derive(Debug, Clone, Serialize, Default)]
+pub struct BopSymmetries {
+    /// Row-major 4×4 transforms x ↦ Rx + t (t in mm).
+    pub symmetries_discrete: Vec<[f64; 16]>,
+    /// Continuous axes through `offset`.
+    pub symmetries_continuous: Vec<BopContinuous>,
+}
+
+/// The report of one mesh (field names are a contract).
+#[derive(Debug, Clone, Serialize)]
+pub struct AnalyzeReport {
+    /// The input file.
+    pub source: String,
+    /// Length unit of every length below (except `bop`, always mm).
+    pub unit: Unit,
+    /// True when the unit was guessed from the size.
+    pub unit_guessed: bool,
+    /// Vertex count.
+    pub n_vertices: usize,
+    /// Face count (0 for point clouds).
+    pub n_faces: usize,
+    /// Centroid used for the analysis.
+    pub centroid: [f64; 3],
+    /// Which centroid (volume / surface / point mean).
+    pub centroid_kind: crate::mesh::CentroidKind,
+    /// Largest vertex distance.
+    pub diameter: f64,
+    /// The paper's category (0 = asymmetric).
+    pub category: u8,
+    /// Its name.
+    pub category_name: String,
+    /// Symmetry axis lines.
+    pub symmetries: Vec<SymmetryEntry>,
+    /// Grouped primitives.
+    pub gp: GroupedPrimitives,
+    /// BOP symmetries.
+    pub bop: BopSymmetries,
+    /// Stage timings.
+    pub timings_ms: BTreeMap<String, f64>,
+}
+
+/// Everything one analysed mesh yields, for callers that need more than the report.
+#[derive(Debug, Clone)]
+pub struct Analysed {
+    /// The mesh.
+    pub mesh: Mesh,
+    /// The symmetry analysis.
+    pub symmetry: SymmetryAnalysis,
+    /// The report.
+    pub report: AnalyzeReport,
+}
+
+fn arr(v: &nalgebra::Vector3<f64>) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+/// Rounds to 1e-9 relative so the JSON is identical across runs and thread counts even where
+/// floating sums are reassociated.
+fn r9(x: f64) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    let scale = 10f64.powi(9 - x.abs().log10().ceil() as i32);
+    (x * scale).round() / scale
+}
+
+/// BOP symmetries from an analysis (mesh unit → mm with `to_mm`).
+pub fn bop_symmetries(sym: &SymmetryAnalysis, to_mm: f64) -> BopSymmetries {
+    let mut out = BopSymmetries::default();
+    let c = sym.set.center.coords * to_mm;
+    let push_discrete = |out: &mut BopSymmetries, q: &UnitQuaternion<f64>| {
+        let r: Matrix3<f64> = *q.to_rotation_matrix().matrix();
+        let t = c - r * c;
+        let mut m = [0.0; 16];
+        for i in 0..3 {
+            for j in 0..3 {
+                m[4 * i + j] = r9(r[(i, j)]);
+            }
+            m[4 * i + 3] = r9(t[i]);
+        }
+        m[15] = 1.0;
+        out.symmetries_discrete.push(m);
+    };
+    match (sym.category, sym.set.continuous_axis) {
+        (Category::Spherical, _) => {
+            // BOP has no spherical entry: three perpendicular continuous axes through the centre.
+            for a in [nalgebra::Vector3::x(), nalgebra::Vector3::y(), nalgebra::Vector3::z()] {
+                out.symmetries_continuous.push(BopContinuous { axis: arr(&a), offset: arr(&c).map(r9) });
+            }
+        }
+        (_, Some(e)) => {
+            out.symmetries_continuous.push(BopContinuous { axis: arr(&e).map(r9), offset: arr(&c).map(r9) });
+            for q in sym.set.discrete.iter().skip(1) {
+                push_discrete(&mut out, q);
+            }
+        }
+        _ => {
+            for q in sym.group.iter().skip(1) {
+                push_discrete(&mut out, q);
+            }
+        }
+    }
+    out
+}
+
+/// Options of [`analyze_file`].
+#[derive(Debug, Clone, Default)]
+pub struct ReportOptions {
+    /// Symmetry analysis options.
+    pub analysis: AnalysisOptions,
+    /// GP options.
+    pub gp: GpOptions,
+    /// Unit override (`None` = guess).
+    pub unit: Option<Unit>,
+}
+
+/// Loads, analyses and reports one mesh file.
+pub fn analyze_file(path: &Path, opts: &ReportOptions) -> Result<Analysed> {
+    let t0 = Instant::now();
+    let mesh = Mesh::load(path)?;
+    let t_load = t0.elapsed().as_secs_f64() * 1e3;
+    analyze_mesh(mesh, opts, t_load)
+}
+
+/// Analyses and reports an already loaded mesh.
+pub fn analyze_mesh(mesh: Mesh, opts: &ReportOptions, t_load_ms: f64) -> Result<Analysed> {
+    let t1 = Instant::now();
+    let symmetry = analyze(&mesh, &opts.analysis)?;
+    let t_sym = t1.elapsed().as_secs_f64() * 1e3;
+    let t2 = Instant::now();
+    let gp = GroupedPrimitives::build(&mesh, &symmetry, &opts.gp);
+    let t_gp = t2.elapsed().as_secs_f64() * 1e3;
+    let (unit, unit_guessed) = match opts.unit {
+        Some(u) => (u, false),
+        None => (Unit::guess(symmetry.diameter), true),
+    };
+    let mut timings_ms = BTreeMap::new();
+    timings_ms.insert("load".to_string(), t_load_ms);
+    timings_ms.insert("symmetry".to_string(), t_sym);
+    timings_ms.insert("gp".to_string(), t_gp);
+    let gp = GroupedPrimitives {
+        metric: gp.metric,
+        groups: gp.groups.iter().map(|g| g.iter().map(|p| p.map(r9)).collect()).collect(),
+    };
+    let report = AnalyzeReport {
+        source: mesh.source.display().to_string(),
+        unit,
+        unit_guessed,
+        n_vertices: mesh.vertices.len(),
+        n_faces: mesh.faces.len(),
+        centroid: arr(&symmetry.centroid.coords).map(r9),
+        centroid_kind: symmetry.centroid_kind,
+        diameter: r9(symmetry.diameter),
+        category: symmetry.category.number(),
+        category_name: symmetry.category.name().to_string(),
+        symmetries: symmetry
+            .axes
+            .iter()
+            .map(|a| SymmetryEntry {
+                axis: arr(&a.axis).map(r9),
+                point: arr(&a.point.coords).map(r9),
+                order: a.order,
+                continuous: a.continuous,
+                residual: r9(a.residual),
+            })
+            .collect(),
+        bop: bop_symmetries(&symmetry, unit.to_mm()),
+        gp,
+        timings_ms,
+    };
+    Ok(Analysed { mesh, symmetry, report })
+}

@@ -70,7 +70,13 @@ impl<const D: usize> KdTree<D> {
 
     /// The leaves as ranges of tree-order positions, in order.
     pub(crate) fn leaf_ranges(&self) -> Vec<(usize, usize)> {
-        let mut out = Vec::with_capacity(1usize << self.depth);
+        self.ranges_at_depth(self.depth)
+    }
+
+    /// The nodes at `depth` (clamped to the leaf depth) as ranges of tree-order positions.
+    pub(crate) fn ranges_at_depth(&self, depth: u32) -> Vec<(usize, usize)> {
+        let depth = depth.min(self.depth);
+        let mut out = Vec::with_capacity(1usize << depth);
         fn rec(lo: usize, hi: usize, levels: u32, out: &mut Vec<(usize, usize)>) {
             if levels == 0 {
                 out.push((lo, hi));
@@ -81,7 +87,7 @@ impl<const D: usize> KdTree<D> {
             rec(mid, hi, levels - 1, out);
         }
         if !self.pts.is_empty() {
-            rec(0, self.pts.len(), self.depth, &mut out);
+            rec(0, self.pts.len(), depth, &mut out);
         }
         out
     }
@@ -89,6 +95,11 @@ impl<const D: usize> KdTree<D> {
     /// Points in tree order (same order as [`Self::ids`]).
     pub(crate) fn points(&self) -> &[[f32; D]] {
         &self.pts
+    }
+
+    /// Number of split levels.
+    pub(crate) fn depth(&self) -> u32 {
+        self.depth
     }
 
     /// Ids in tree order.

@@ -3,7 +3,7 @@
 use nalgebra::UnitQuaternion;
 use rayon::prelude::*;
 
-use super::kdtree::{dist2, insert_sorted, KdTree};
+use super::kdtree::{dist2, KdTree};
 use super::rotation::canonical_coords;
 
 /// Extra candidates fetched beyond k + 1, so that near-ties at the k-th place can be ordered
@@ -15,7 +15,7 @@ const RADIUS_RHO: f32 = 1.0;
 /// Squared-chord slack that covers the f32 rounding of the tree: coordinates are rounded by
 /// ≤ 6e-8 and the f32 squared distance has a relative error of a few 1e-7.
 fn tie_slack(d2: f64) -> f64 {
-    1e-6 * d2 + 1e-7
+    2e-6 * d2 + 2e-7
 }
 /// Below this many samples the graph is built by a linear scan.
 const BRUTE_FORCE_MAX: usize = 64;
@@ -111,7 +111,8 @@ impl Neighbours {
             .filter(|id| id & MIRROR == 0)
             .collect();
         let fetch = k_eff + 1 + EXTRA;
-        let leaves = tree.leaf_ranges();
+        let up: u32 = std::env::var("GPS_UP").ok().and_then(|v| v.parse().ok()).unwrap_or(2);
+        let leaves = tree.ranges_at_depth(tree.depth().saturating_sub(up));
         let ids = tree.ids();
         let pts = tree.points();
         let mut rows = vec![0u32; n * k_eff];
@@ -210,8 +211,10 @@ struct Scratch {
     cand: Vec<(f64, u32)>,
     cpos: [Vec<f32>; 4],
     cid: Vec<u32>,
-    cdist: Vec<f32>,
-    order: Vec<(f32, u32)>,
+    dist: Vec<f32>,
+    keys: Vec<u64>,
+    cand_pos: Vec<u32>,
+    queries: Vec<usize>,
 }
 
 impl Ctx<'_> {
@@ -229,79 +232,111 @@ impl Ctx<'_> {
         chunk: &mut [u32],
         s: &mut Scratch,
     ) {
-        let queries: Vec<usize> = (lo..hi).filter(|&p| ids[p] & MIRROR == 0).collect();
-        if queries.is_empty() {
+        s.queries.clear();
+        s.queries
+            .extend((lo..hi).filter(|&p| ids[p] & MIRROR == 0));
+        if s.queries.is_empty() {
             return;
         }
         let mut c = [0f32; 4];
-        for &p in &queries {
+        for &p in &s.queries {
             for (ci, x) in c.iter_mut().zip(pts[p]) {
                 *ci += x;
             }
         }
-        let inv = 1.0 / queries.len() as f32;
+        let inv = 1.0 / s.queries.len() as f32;
         c = c.map(|x| x * inv);
-        let rho = queries
+        let rho = s
+            .queries
             .iter()
             .map(|&p| dist2(&pts[p], &c).sqrt())
             .fold(0f32, f32::max);
         self.tree.nearest_n(&c, self.fetch, &mut s.found);
-        let radius = if s.found.len() < self.fetch {
+        let d_mc = if s.found.len() < self.fetch {
             f32::INFINITY
         } else {
-            let d_m = s.found.last().map_or(f32::INFINITY, |x| x.0.sqrt());
-            (RADIUS_DM * d_m + RADIUS_RHO * rho) * (1.0 + 1e-5) + 1e-6
+            s.found.last().map_or(f32::INFINITY, |x| x.0.sqrt())
         };
-        s.order.clear();
-        self.tree
-            .visit_within(&c, radius * radius, |pos, d2| s.order.push((d2, pos as u32)));
-        s.order
-            .sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let rdm: f32 = std::env::var("GPS_RDM").ok().and_then(|v| v.parse().ok()).unwrap_or(RADIUS_DM);
+        let radius = (rdm * d_mc + RADIUS_RHO * rho) * (1.0 + 1e-5) + 1e-6;
+        s.cand_pos.clear();
+        {
+            let cand_pos = &mut s.cand_pos;
+            self.tree
+                .visit_within(&c, radius * radius, |pos, _| cand_pos.push(pos as u32));
+        }
         for v in s.cpos.iter_mut() {
             v.clear();
         }
         s.cid.clear();
-        s.cdist.clear();
-        for &(d2, pos) in &s.order {
-            let pos = pos as usize;
+        for &pos in &s.cand_pos {
+            let p = pts[pos as usize];
             for (d, v) in s.cpos.iter_mut().enumerate() {
-                v.push(pts[pos][d]);
+                v.push(p[d]);
             }
-            s.cid.push(ids[pos]);
-            s.cdist.push(d2.sqrt());
+            s.cid.push(ids[pos as usize]);
         }
-        STAT_CAND.fetch_add(s.cid.len(), std::sync::atomic::Ordering::Relaxed);
-        STAT_LEAF.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        for (row, &p) in chunk.chunks_mut(self.k).zip(&queries) {
+        let n_cand = s.cid.len();
+        let mut prev: Option<([f32; 4], f32)> = None;
+        for qi in 0..s.queries.len() {
+            let p = s.queries[qi];
+            let row_start = qi * self.k;
             let q = pts[p];
             let e = dist2(&q, &c).sqrt();
-            s.found.clear();
-            let mut worst = f32::INFINITY;
-            let mut worst_sqrt = f32::INFINITY;
+            // d_m(p) ≤ d_m(c) + ‖p − c‖: only candidates within that can be among the m nearest.
+            // Likewise d_m(p) ≤ d_m(p′) + ‖p − p′‖ for the previous sample p′ of this leaf.
+            let bound = match prev {
+                Some((qp, dp)) => (d_mc + e).min(dp + dist2(&q, &qp).sqrt()),
+                None => d_mc + e,
+            };
+            let tau = {
+                let t = bound * (1.0 + 1e-5) + 1e-7;
+                t * t
+            };
+            s.dist.clear();
+            s.dist.resize(n_cand, 0.0);
             {
                 let [x, y, z, w] = &s.cpos;
-                for j in 0..s.cid.len() {
-                    // Candidates are sorted by distance δ from c, and ‖x − p‖ ≥ δ − e.
-                    if s.cdist[j] - e > worst_sqrt {
-                        break;
-                    }
+                let (x, y, z, w) = (&x[..n_cand], &y[..n_cand], &z[..n_cand], &w[..n_cand]);
+                for (j, d) in s.dist.iter_mut().enumerate() {
                     let (a, b, cc, ee) = (x[j] - q[0], y[j] - q[1], z[j] - q[2], w[j] - q[3]);
-                    let d = a * a + b * b + cc * cc + ee * ee;
-                    if d <= worst {
-                        insert_sorted(&mut s.found, (d, s.cid[j]), self.fetch);
-                        if s.found.len() == self.fetch {
-                            worst = s.found[self.fetch - 1].0;
-                            worst_sqrt = worst.sqrt() * (1.0 + 1e-6) + 1e-7;
-                        }
-                    }
+                    *d = a * a + b * b + cc * cc + ee * ee;
                 }
             }
+            // Branch-free filter into (distance bits, id) keys: for non-negative floats the bit
+            // pattern orders like the value, so (d, id) order is plain u64 order.
+            s.keys.clear();
+            s.keys.resize(n_cand, 0);
+            let mut len = 0usize;
+            for (j, &d) in s.dist.iter().enumerate() {
+                s.keys[len] = ((d.to_bits() as u64) << 32) | s.cid[j] as u64;
+                len += (d <= tau) as usize;
+            }
+            s.keys.truncate(len);
+            if s.keys.len() > self.fetch {
+                s.keys.select_nth_unstable(self.fetch - 1);
+                s.keys.truncate(self.fetch);
+            }
+            s.keys.sort_unstable();
+            s.found.clear();
+            s.found.extend(
+                s.keys
+                    .iter()
+                    .map(|&key| (f32::from_bits((key >> 32) as u32), key as u32)),
+            );
             // Exact only if the ball of radius d_m(p) around p lies inside the candidate ball.
-            let covered = s.found.len() == self.fetch && worst.sqrt() + e <= radius * (1.0 - 1e-5);
+            let covered = s.found.len() == self.fetch
+                && s.found.last().is_some_and(|x| x.0.sqrt() + e <= radius * (1.0 - 1e-5));
             if !covered {
-                STAT_MISS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 self.tree.nearest_n(&q, self.fetch, &mut s.found);
             }
+            prev = match s.found.last() {
+                Some(x) if s.found.len() == self.fetch => Some((q, x.0.sqrt())),
+                _ => None,
+            };
+            let Some(row) = chunk.get_mut(row_start..row_start + self.k) else {
+                continue;
+            };
             self.finish_row(ids[p] as usize, row, s);
         }
     }
@@ -313,6 +348,45 @@ impl Ctx<'_> {
         let qf = qi.map(|x| x as f32);
         let qm = qf.map(|x| -x);
         let k = self.k;
+        // Fast path: when every gap among the first k + 1 other candidates exceeds twice the
+        // f32 rounding error and the k-th lies inside the mirror band, the f32 order is the
+        // exact order and no f64 re-ranking is needed. (Below chord² 1.9 a sample cannot occur
+        // twice, as ‖q − s‖² + ‖q + s‖² = 4.)
+        if s.found.len() == self.fetch {
+            let mut prev = -1.0f64;
+            let mut ok = true;
+            let mut n_others = 0usize;
+            for &(d, raw) in s.found.iter() {
+                if (raw & !MIRROR) as usize == i {
+                    continue;
+                }
+                let d = d as f64;
+                if n_others > 0 && d - prev <= tie_slack(d) {
+                    ok = false;
+                    break;
+                }
+                if n_others == k - 1 && (d + 2.0 * tie_slack(d) > self.band2 || d > 1.9) {
+                    ok = false;
+                    break;
+                }
+                prev = d;
+                n_others += 1;
+                if n_others == k + 1 {
+                    break;
+                }
+            }
+            if ok && n_others == k + 1 {
+                let others = s
+                    .found
+                    .iter()
+                    .filter(|x| (x.1 & !MIRROR) as usize != i)
+                    .map(|x| x.1 & !MIRROR);
+                for (slot, j) in row.iter_mut().zip(others) {
+                    *slot = j;
+                }
+                return;
+            }
+        }
         s.cand.clear();
         let mut last = s.found.last().map_or(f32::INFINITY, |x| x.0);
         let mut full = s.found.len() == self.fetch;

@@ -209,7 +209,7 @@ const SCREEN_CAP: f64 = 0.03;
 const SCREEN_MAX: f64 = 0.016;
 /// After refinement a line whose truncated mean exceeds this is dropped before the full test.
 const REFINED_MAX: f64 = 0.012;
-const MAX_SEEDS: usize = 10;
+const MAX_SEEDS: usize = 8;
 const REFINE_PROBES: usize = 800;
 const REFINE_CAP: f64 = 0.03;
 
@@ -320,7 +320,16 @@ impl Ctx<'_> {
                 }
             }
         }
-        let mut out: Vec<Detection> = seeds.par_iter().filter_map(|&(d, n)| self.redetect(d, n)).collect();
+        // Best seeds first, two at a time; a seed within 8° of a line already found is skipped.
+        let mut out: Vec<Detection> = Vec::new();
+        for chunk in seeds.chunks(2) {
+            let todo: Vec<(Unit<Vector3<f64>>, u32)> = chunk
+                .iter()
+                .copied()
+                .filter(|(d, _)| out.iter().all(|o| o.line.dir.dot(d).abs() < (8f64).to_radians().cos()))
+                .collect();
+            out.extend(todo.par_iter().filter_map(|&(d, n)| self.redetect(d, n)).collect::<Vec<_>>());
+        }
         // Refinement can pull two seeds onto one line: keep the better.
         out.sort_by(|a, b| a.residual.total_cmp(&b.residual));
         let mut unique: Vec<Detection> = Vec::new();
@@ -340,7 +349,12 @@ impl Ctx<'_> {
         if !angle_set.iter().any(|a| (a - seed_angle).abs() < 1e-9) {
             angle_set.push(seed_angle);
         }
-        let (line, score) = refine_line(self.test, start, &angle_set, false, REFINE_PROBES, REFINE_CAP, 0.02);
+        // Cheap gate: the seed must improve to a plausible score on a small probe set first.
+        let (coarse, coarse_score) = refine_line(self.test, start, &angle_set, false, 300, REFINE_CAP, 0.02);
+        if coarse_score > 2.0 * REFINED_MAX {
+            return None;
+        }
+        let (line, score) = refine_line(self.test, coarse, &angle_set, false, REFINE_PROBES, REFINE_CAP, 0.005);
         if std::env::var("GPSYM_DEBUG").is_ok() {
             eprintln!("redetect {:?} angles {:?} refined {:?} score {score}", dir.as_ref(), angle_set, line.dir.as_ref());
         }

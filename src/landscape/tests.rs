@@ -1,0 +1,459 @@
+//! Landscape validation on hand-built grouped primitives with known minimum sets
+//! (reference doc §1.5).
+
+use std::f64::consts::PI;
+
+use nalgebra::{Point3, Unit, UnitQuaternion, Vector3};
+use rayon::prelude::*;
+
+use super::*;
+use crate::gp::{GpMetric, GroupedPrimitives};
+use crate::so3::{covering_radius_deg, geodesic_angle, super_fibonacci, Neighbours};
+use crate::symmetry::SymmetrySet;
+
+/// A(M)GPD between the identity (ground truth) and each rotation about the origin, written
+/// here from the paper's definition (not `crate::metric`): for each group, each GT point's
+/// distance to the nearest rotated point of the same group; AGPD = mean of group means,
+/// MGPD = max of group maxima.
+fn gpd(gp: &GroupedPrimitives) -> impl Fn(&[UnitQuaternion<f64>]) -> Vec<f64> + '_ {
+    move |rots: &[UnitQuaternion<f64>]| {
+        rots.par_iter()
+            .map(|r| {
+                let m = r.to_rotation_matrix();
+                let mut acc: f64 = 0.0;
+                for g in &gp.groups {
+                    let moved: Vec<Point3<f64>> = g.iter().map(|p| m * p).collect();
+                    let mut g_acc: f64 = 0.0;
+                    for p in g {
+                        let d = moved
+                            .iter()
+                            .map(|q| (p - q).norm())
+                            .fold(f64::INFINITY, f64::min);
+                        match gp.metric {
+                            GpMetric::Agpd => g_acc += d,
+                            GpMetric::Mgpd => g_acc = g_acc.max(d),
+                        }
+                    }
+                    match gp.metric {
+                        GpMetric::Agpd => acc += g_acc / g.len() as f64,
+                        GpMetric::Mgpd => acc = acc.max(g_acc),
+                    }
+                }
+                match gp.metric {
+                    GpMetric::Agpd => acc / gp.groups.len() as f64,
+                    GpMetric::Mgpd => acc,
+                }
+            })
+            .collect()
+    }
+}
+
+fn origin() -> Point3<f64> {
+    Point3::origin()
+}
+
+fn cube_gp() -> GroupedPrimitives {
+    let mut faces = Vec::new();
+    let mut edges = Vec::new();
+    let mut verts = Vec::new();
+    for a in 0..3 {
+        for s in [-1.0, 1.0] {
+            let mut p = Vector3::zeros();
+            p[a] = s;
+            faces.push(Point3::from(p));
+        }
+    }
+    for a in 0..3 {
+        for s in [-1.0, 1.0] {
+            for t in [-1.0, 1.0] {
+                let mut p = Vector3::zeros();
+                p[(a + 1) % 3] = s;
+                p[(a + 2) % 3] = t;
+                edges.push(Point3::from(p));
+            }
+        }
+    }
+    for x in [-1.0, 1.0] {
+        for y in [-1.0, 1.0] {
+            for z in [-1.0, 1.0] {
+                verts.push(Point3::new(x, y, z));
+            }
+        }
+    }
+    GroupedPrimitives {
+        metric: GpMetric::Agpd,
+        groups: vec![vec![origin()], faces, edges, verts],
+    }
+}
+
+/// Closes a set of generators into a finite group (q ≡ −q).
+fn close(gens: &[UnitQuaternion<f64>]) -> Vec<UnitQuaternion<f64>> {
+    let mut g = vec![UnitQuaternion::identity()];
+    let mut i = 0;
+    while i < g.len() {
+        for s in gens {
+            let c = s * g[i];
+            if !g.iter().any(|h| geodesic_angle(h, &c) < 1e-9) {
+                g.push(c);
+            }
+        }
+        i += 1;
+    }
+    g
+}
+
+fn set_of(discrete: Vec<UnitQuaternion<f64>>) -> SymmetrySet {
+    SymmetrySet {
+        center: origin(),
+        discrete,
+        continuous_axis: None,
+        spherical: false,
+    }
+}
+
+fn rot(axis: Vector3<f64>, deg: f64) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_axis_angle(&Unit::new_normalize(axis), deg.to_radians())
+}
+
+struct Setup {
+    samples: Vec<UnitQuaternion<f64>>,
+    nb: Neighbours,
+    cov: f64,
+}
+
+fn setup(n: usize) -> Setup {
+    let samples = super_fibonacci(n);
+    let nb = Neighbours::build(&samples, 12);
+    let cov = covering_radius_deg(&samples, 20_000, 1);
+    Setup { samples, nb, cov }
+}
+
+fn run(s: &Setup, gp: &GroupedPrimitives, set: &SymmetrySet, cat: u8) -> ValidateReport {
+    let name = match gp.metric {
+        GpMetric::Agpd => "AGPD",
+        GpMetric::Mgpd => "MGPD",
+    };
+    match validate(&s.samples, &s.nb, gpd(gp), set, "test", cat, name, s.cov) {
+        Ok(r) => r,
+        Err(e) => panic!("validate failed: {e}"),
+    }
+}
+
+fn summary(r: &ValidateReport) -> String {
+    let mut s = format!(
+        "{} minima, {} in ball, {} incorrect, {} missed, {} terminals, tol {:.2}°\n",
+        r.minima.len(),
+        r.minima_in_ball,
+        r.incorrect_minima,
+        r.missed_symmetries.len(),
+        r.terminal_samples,
+        r.tolerance_deg
+    );
+    for m in &r.minima {
+        s += &format!(
+            "  {:?} angle {:7.2}° value {:.5} dist {:.3}° ok {} terms {}\n",
+            m.kind, m.angle_deg, m.value, m.distance_to_symmetry_deg, m.correct, m.terminal_samples
+        );
+    }
+    s
+}
+
+#[test]
+fn cube_agpd_has_33_minima_in_the_ball() {
+    let gp = cube_gp();
+    let group = close(&[rot(Vector3::z(), 90.0), rot(Vector3::x(), 90.0)]);
+    assert_eq!(group.len(), 24);
+    let set = set_of(group);
+    for n in [30_000, 100_000] {
+        let s = setup(n);
+        let r = run(&s, &gp, &set, 5);
+        let info = summary(&r);
+        assert_eq!(r.point_minima, 24, "n = {n}: {info}");
+        assert_eq!(r.minima_in_ball, 33, "n = {n}: {info}");
+        assert_eq!(r.incorrect_minima, 0, "n = {n}: {info}");
+        assert!(r.missed_symmetries.is_empty(), "n = {n}: {info}");
+        assert!(r.valid);
+        assert!(r.worst_incorrect.is_none());
+        // Refined minima sit on the group elements.
+        for m in &r.minima {
+            assert!(m.distance_to_symmetry_deg < 0.5, "n = {n}: {info}");
+            assert!(m.value < 1e-2, "n = {n}: {info}");
+        }
+        // Counts per rotation angle: identity, 6 × 90°, 8 × 120°, 9 × 180°.
+        let count = |deg: f64| {
+            r.minima
+                .iter()
+                .filter(|m| (m.angle_deg - deg).abs() < 1.0)
+                .count()
+        };
+        assert_eq!(
+            (count(0.0), count(90.0), count(120.0), count(180.0)),
+            (1, 6, 8, 9),
+            "{info}"
+        );
+    }
+}
+
+fn pyramid_gp(metric: GpMetric, n: usize) -> GroupedPrimitives {
+    let base = (0..n)
+        .map(|i| {
+            let a = 2.0 * PI * i as f64 / n as f64;
+            Point3::new(a.cos(), a.sin(), 0.0)
+        })
+        .collect();
+    GroupedPrimitives {
+        metric,
+        groups: vec![vec![origin()], vec![Point3::new(0.0, 0.0, 1.0)], base],
+    }
+}
+
+#[test]
+fn pyramid_mgpd_minima_follow_the_order() {
+    let s = setup(50_000);
+    for n in [2usize, 3, 4, 5, 6] {
+        let gp = pyramid_gp(GpMetric::Mgpd, n);
+        let set = set_of(close(&[rot(Vector3::z(), 360.0 / n as f64)]));
+        assert_eq!(set.discrete.len(), n);
+        let r = run(&s, &gp, &set, 2);
+        let info = summary(&r);
+        assert_eq!(r.incorrect_minima, 0, "order {n}: {info}");
+        assert!(r.missed_symmetries.is_empty(), "order {n}: {info}");
+        assert_eq!(r.point_minima, n, "order {n}: {info}");
+        assert_eq!(r.minima_in_ball, 1 + 2 * (n / 2), "order {n}: {info}");
+    }
+}
+
+#[test]
+fn pyramid_agpd_has_an_incorrect_flip_minimum() {
+    // Paper Fig. 1: with AGPD a single discrete axis leaves a false minimum (a half-turn about
+    // a perpendicular axis, apex pointing down); MGPD removes it.
+    let s = setup(50_000);
+    let gp = pyramid_gp(GpMetric::Agpd, 4);
+    let set = set_of(close(&[rot(Vector3::z(), 90.0)]));
+    let r = run(&s, &gp, &set, 2);
+    let info = summary(&r);
+    assert!(r.incorrect_minima > 0, "{info}");
+    assert!(!r.valid);
+    let worst = r.worst_incorrect.as_ref().expect("an incorrect minimum");
+    assert!((worst.angle_deg - 180.0).abs() < 1.0, "{info}");
+    let v = Vector3::from(worst.rotation_vector_rad);
+    assert!(v.z.abs() < 0.05 * v.norm(), "flip axis ⊥ z: {info}");
+    assert!(r.missed_symmetries.is_empty(), "{info}");
+}
+
+#[test]
+fn continuous_axis_gives_one_circle() {
+    let s = setup(50_000);
+    let gp = GroupedPrimitives {
+        metric: GpMetric::Agpd,
+        groups: vec![vec![origin()], vec![Point3::new(0.0, 0.0, 1.0)]],
+    };
+    let mut set = SymmetrySet::trivial(origin());
+    set.continuous_axis = Some(Vector3::z_axis());
+    let r = run(&s, &gp, &set, 1);
+    let info = summary(&r);
+    assert_eq!(r.minima.len(), 1, "{info}");
+    assert_eq!(r.minima[0].kind, MinimumKind::Circle, "{info}");
+    assert!(r.minima[0].correct);
+    assert_eq!(r.minima[0].circle_axis, Some([0.0, 0.0, 1.0]));
+    assert!(r.missed_symmetries.is_empty());
+    assert_eq!(r.minima_in_ball, 0);
+    assert!(r.valid);
+    assert!(r.minima[0].terminal_samples > 10, "{info}");
+}
+
+#[test]
+fn cylinder_gives_two_circles() {
+    let s = setup(50_000);
+    let gp = GroupedPrimitives {
+        metric: GpMetric::Agpd,
+        groups: vec![
+            vec![origin()],
+            vec![Point3::new(0.0, 0.0, 1.0), Point3::new(0.0, 0.0, -1.0)],
+        ],
+    };
+    let mut set = set_of(vec![UnitQuaternion::identity(), rot(Vector3::x(), 180.0)]);
+    set.continuous_axis = Some(Vector3::z_axis());
+    let r = run(&s, &gp, &set, 4);
+    let info = summary(&r);
+    assert_eq!(r.minima.len(), 2, "{info}");
+    assert!(r.minima.iter().all(|m| m.kind == MinimumKind::Circle && m.correct));
+    assert!(r.missed_symmetries.is_empty());
+    assert!(r.valid);
+
+    // A cone's GP (one tip) validated against the cylinder's set misses the flip circle.
+    let cone = GroupedPrimitives {
+        metric: GpMetric::Agpd,
+        groups: vec![vec![origin()], vec![Point3::new(0.0, 0.0, 1.0)]],
+    };
+    let r = run(&s, &cone, &set, 4);
+    assert_eq!(r.missed_symmetries.len(), 1, "{}", summary(&r));
+    assert_eq!(r.missed_symmetries[0].kind, MinimumKind::Circle);
+    assert!((r.missed_symmetries[0].angle_deg - 180.0).abs() < 1e-6);
+}
+
+#[test]
+fn sphere_is_everywhere() {
+    let s = setup(20_000);
+    let gp = GroupedPrimitives {
+        metric: GpMetric::Agpd,
+        groups: vec![vec![origin()]],
+    };
+    let mut set = SymmetrySet::trivial(origin());
+    set.spherical = true;
+    let r = run(&s, &gp, &set, 3);
+    assert_eq!(r.minima.len(), 1);
+    assert_eq!(r.minima[0].kind, MinimumKind::Everywhere);
+    assert!(r.valid);
+    let json = serde_json::to_value(&r).expect("serialise");
+    assert_eq!(json["minima"][0]["kind"], "everywhere");
+
+    // The same flat landscape for an asymmetric object is one incorrect "everywhere" minimum.
+    let r = run(&s, &gp, &SymmetrySet::trivial(origin()), 0);
+    assert_eq!(r.incorrect_minima, 1);
+    assert!(r.minima[0].distance_to_symmetry_deg > 170.0);
+}
+
+#[test]
+fn asymmetric_has_only_the_identity() {
+    let s = setup(50_000);
+    let gp = GroupedPrimitives {
+        metric: GpMetric::Agpd,
+        groups: vec![
+            vec![origin()],
+            vec![Point3::new(1.0, 0.0, 0.0)],
+            vec![Point3::new(0.0, 1.0, 0.0)],
+            vec![Point3::new(0.0, 0.0, 1.0)],
+        ],
+    };
+    let r = run(&s, &gp, &SymmetrySet::trivial(origin()), 0);
+    let info = summary(&r);
+    assert_eq!(r.minima.len(), 1, "{info}");
+    assert_eq!(r.minima_in_ball, 1);
+    assert_eq!(r.minima[0].kind, MinimumKind::Point);
+    assert!(r.minima[0].angle_deg < 0.2, "{info}");
+    assert!(r.valid);
+}
+
+#[test]
+fn report_has_the_contract_fields() {
+    let s = setup(5_000);
+    let gp = cube_gp();
+    let set = set_of(close(&[rot(Vector3::z(), 90.0), rot(Vector3::x(), 90.0)]));
+    let r = run(&s, &gp, &set, 5);
+    let json = serde_json::to_value(&r).expect("serialise");
+    for key in [
+        "source",
+        "category",
+        "metric",
+        "samples",
+        "minima",
+        "incorrect_minima",
+        "missed_symmetries",
+        "covering_radius_deg",
+        "timings_ms",
+        "minima_in_ball",
+        "tolerance_deg",
+        "worst_incorrect",
+    ] {
+        assert!(json.get(key).is_some(), "missing {key}");
+    }
+    let m = &json["minima"][0];
+    for key in [
+        "kind",
+        "rotation_vector_rad",
+        "angle_deg",
+        "value",
+        "distance_to_symmetry_deg",
+        "correct",
+    ] {
+        assert!(m.get(key).is_some(), "minimum lacks {key}");
+    }
+    assert_eq!(json["metric"], "AGPD");
+    assert_eq!(json["samples"], 5000);
+    assert!(json["timings_ms"]["descent"].as_f64().is_some());
+    assert!(json["timings_ms"]["evaluate"].as_f64().is_some());
+}
+
+#[test]
+fn descent_is_deterministic_and_terminates_on_plateaus() {
+    let q = super_fibonacci(4000);
+    let nb = Neighbours::build(&q, 12);
+    // Exact plateau with a small dip: every path ends in finitely many steps.
+    let values: Vec<f64> = q
+        .iter()
+        .map(|r| (r.angle() - 1.0).max(0.0).min(0.5))
+        .collect();
+    let a = Descent::run(&values, &nb);
+    let b = Descent::run(&values, &nb);
+    assert_eq!(a, b);
+    for i in [0usize, 17, 999, 3999] {
+        let p = a.path(i);
+        assert_eq!(*p.last().expect("path"), a.terminal[i]);
+        assert!(p.len() < 4000);
+    }
+    let total: u32 = a.basin.iter().sum();
+    assert_eq!(total, 4000);
+    // A single smooth bowl: one terminal.
+    let bowl: Vec<f64> = q.iter().map(|r| r.angle()).collect();
+    let d = Descent::run(&bowl, &nb);
+    assert_eq!(d.minima.len(), 1);
+    assert!(q[d.minima[0] as usize].angle() < 0.3);
+}
+
+#[test]
+fn landscape_helpers() {
+    let q = super_fibonacci(100);
+    let l = Landscape::evaluate(q.clone(), |r: &[UnitQuaternion<f64>]| vec![1.0; r.len() - 1]);
+    assert!(l.values[99].is_nan());
+    assert!(Landscape::from_values(q.clone(), vec![0.0; 3]).is_err());
+    let l = Landscape::from_values(q, (0..100).map(f64::from).collect()).expect("lengths");
+    assert_eq!(l.value_range(), (0.0, 99.0));
+    assert_eq!(l.rotation_vectors().len(), 100);
+    let sw = sweep(&Vector3::z_axis(), 36, |r: &[UnitQuaternion<f64>]| {
+        r.iter().map(|q| q.angle()).collect()
+    });
+    assert_eq!(sw.len(), 37);
+    assert_eq!(sw[0].0, 0.0);
+    assert!((sw[36].0 - 360.0).abs() < 1e-12);
+    assert!((sw[18].1 - PI).abs() < 1e-9);
+}
+
+#[test]
+#[ignore]
+fn probe_spurious() {
+    use rand::{Rng, SeedableRng};
+    let gp = cube_gp();
+    let set = set_of(close(&[rot(Vector3::z(), 90.0), rot(Vector3::x(), 90.0)]));
+    let s = setup(100_000);
+    let r = run(&s, &gp, &set, 5);
+    let f = gpd(&gp);
+    let pyr = pyramid_gp(GpMetric::Mgpd, 3);
+    let pset = set_of(close(&[rot(Vector3::z(), 120.0)]));
+    let s2 = setup(50_000);
+    let r2 = run(&s2, &pyr, &pset, 2);
+    let f2 = gpd(&pyr);
+    for (r, f, set) in [(&r, &f as &dyn Fn(&[UnitQuaternion<f64>]) -> Vec<f64>, &set), (&r2, &f2, &pset)] {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
+        for m in r.minima.iter().filter(|m| !m.correct).take(8) {
+            let mut q = UnitQuaternion::from_scaled_axis(Vector3::from(m.rotation_vector_rad));
+            let mut v = f(&[q])[0];
+            let v0 = v;
+            let mut step = 2f64.to_radians();
+            let mut it = 0;
+            while step > 1e-7 && it < 5000 {
+                it += 1;
+                let cands: Vec<_> = (0..3000)
+                    .map(|_| {
+                        let d = Vector3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5).normalize();
+                        UnitQuaternion::from_scaled_axis(d * step * rng.random::<f64>()) * q
+                    })
+                    .collect();
+                let vals = f(&cands);
+                let (bi, bv) = vals.iter().cloned().enumerate().fold((0, f64::INFINITY), |a, (i, x)| if x < a.1 { (i, x) } else { a });
+                if bv < v { v = bv; q = cands[bi]; step *= 1.5; } else { step *= 0.5; }
+            }
+            println!("v0 {v0:.6} -> {v:.9} after {it}, dist {:.3} deg, angle {:.2}", set.distance_rad(&q).to_degrees(), q.angle().to_degrees());
+        }
+    }
+}
