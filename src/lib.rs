@@ -23,6 +23,7 @@ pub mod gp;
 pub mod landscape;
 pub mod mesh;
 pub mod metric;
+pub mod plot;
 pub mod report;
 pub mod so3;
 pub mod symmetry;

@@ -6,8 +6,11 @@ use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 
+use rayon::prelude::*;
+
 use super::descent::Descent;
 use super::Landscape;
+use crate::so3::Neighbours;
 
 /// How terminal samples are merged and refined.
 #[derive(Debug, Clone, PartialEq)]
@@ -15,6 +18,12 @@ pub struct MinimaOptions {
     /// Terminal samples closer than this (geodesic rotation angle, radians) belong to the same
     /// minimum (single linkage). Default: 2 × the sample set's covering radius.
     pub merge_radius_rad: f64,
+    /// Escape radius (geodesic, radians): a terminal sample with a lower sample within this
+    /// radius is not a minimum; its descent continues from the lowest such sample. This
+    /// enlarges the neighbourhood only where the greedy descent stalls (narrow valleys of
+    /// non-smooth distances such as A(M)GPD, whose k nearest samples all lie on the valley
+    /// walls). Default: 3 × the covering radius; 0 disables it.
+    pub escape_radius_rad: f64,
     /// Refine each minimum by local pattern search on the continuous distance.
     pub refine: bool,
     /// First step of the pattern search (radians). Default: the covering radius.
@@ -31,12 +40,13 @@ pub struct MinimaOptions {
 
 impl MinimaOptions {
     /// The defaults for a sample set with covering radius `covering_radius_deg`: merge radius
-    /// 2 × covering radius, first step = covering radius, last step 0.05°, 100 rounds, at most
+    /// 2 × covering radius, escape radius 3 × covering radius, first step = covering radius, last step 0.05°, 100 rounds, at most
     /// 2000 refined minima.
     pub fn from_covering_radius_deg(covering_radius_deg: f64) -> MinimaOptions {
         let cov = covering_radius_deg.to_radians();
         MinimaOptions {
             merge_radius_rad: 2.0 * cov,
+            escape_radius_rad: 3.0 * cov,
             refine: true,
             initial_step_rad: cov,
             min_step_rad: 0.05f64.to_radians(),
@@ -127,7 +137,7 @@ fn close_pairs(pts: &[[f64; 4]], radius_rad: f64, mut pair: impl FnMut(usize, us
     for (i, p) in pts.iter().enumerate() {
         grid.entry(cell(p)).or_default().push(i as u32);
     }
-    let mut visit = |i: usize, q: &[f64; 4], pair: &mut dyn FnMut(usize, usize)| {
+    let visit = |i: usize, q: &[f64; 4], pair: &mut dyn FnMut(usize, usize)| {
         let c = cell(q);
         for d0 in -1..=1 {
             for d1 in -1..=1 {
@@ -157,8 +167,9 @@ fn close_pairs(pts: &[[f64; 4]], radius_rad: f64, mut pair: impl FnMut(usize, us
     }
 }
 
-/// Clusters the terminal samples of `descent` (single linkage within
-/// `opts.merge_radius_rad`), refines the lowest `opts.max_refined` clusters on `distance`
+/// Lets every terminal sample of `descent` escape (see [`MinimaOptions::escape_radius_rad`];
+/// the samples within the radius are collected by a breadth-first walk of `neighbours`),
+/// clusters the final terminals (single linkage within `opts.merge_radius_rad`), refines the lowest `opts.max_refined` clusters on `distance`
 /// (when `opts.refine`), merges refined minima that end up within the merge radius of each
 /// other, and returns the minima sorted by value (ties by sample index).
 ///
@@ -166,6 +177,7 @@ fn close_pairs(pts: &[[f64; 4]], radius_rad: f64, mut pair: impl FnMut(usize, us
 pub fn find_minima(
     landscape: &Landscape,
     descent: &Descent,
+    neighbours: &Neighbours,
     distance: impl Fn(&[UnitQuaternion<f64>]) -> Vec<f64>,
     opts: &MinimaOptions,
 ) -> Vec<Minimum> {
@@ -181,18 +193,31 @@ pub fn find_minima(
             v
         }
     };
-    let terms: Vec<u32> = descent
+    // Escape stage: a terminal with a lower sample within the escape radius continues from
+    // there (to that sample's terminal), until no terminal can escape.
+    let hop: HashMap<u32, u32> = descent
         .minima
-        .iter()
-        .copied()
-        .filter(|&t| (t as usize) < landscape.samples.len())
+        .par_iter()
+        .filter(|&&t| (t as usize) < landscape.samples.len())
+        .map(|&t| (t, escape_target(landscape, descent, neighbours, t, opts)))
         .collect();
-    let basin: HashMap<u32, u32> = descent
-        .minima
-        .iter()
-        .copied()
-        .zip(descent.basin.iter().copied())
-        .collect();
+    let mut basin: HashMap<u32, u32> = HashMap::new();
+    for (&t, &b) in descent.minima.iter().zip(&descent.basin) {
+        if !hop.contains_key(&t) {
+            continue;
+        }
+        // Values strictly decrease along hops, so the chain ends.
+        let mut end = t;
+        while let Some(&h) = hop.get(&end) {
+            if h == end {
+                break;
+            }
+            end = h;
+        }
+        *basin.entry(end).or_default() += b;
+    }
+    let mut terms: Vec<u32> = basin.keys().copied().collect();
+    terms.sort_unstable();
     let pts: Vec<[f64; 4]> = terms
         .iter()
         .map(|&t| canon(&landscape.samples[t as usize]))
@@ -381,5 +406,91 @@ pub fn refine_minima(
     }
     for m in minima.iter_mut() {
         m.refined = true;
+    }
+}
+
+/// Most samples one escape search visits.
+const ESCAPE_MAX_VISIT: usize = 20_000;
+
+/// The terminal sample that terminal `t` escapes to: the terminal of the lowest sample within
+/// the escape radius of `t` if that sample is lower than `t`, else `t` itself.
+fn escape_target(
+    landscape: &Landscape,
+    descent: &Descent,
+    neighbours: &Neighbours,
+    t: u32,
+    opts: &MinimaOptions,
+) -> u32 {
+    let r = opts.escape_radius_rad;
+    if !(r > 0.0) {
+        return t;
+    }
+    let n = landscape.samples.len();
+    let key = |i: u32| -> (f64, u32) {
+        let v = landscape.values.get(i as usize).copied().unwrap_or(f64::NAN);
+        (if v.is_nan() { f64::INFINITY } else { v }, i)
+    };
+    let less = |a: (f64, u32), b: (f64, u32)| a.0 < b.0 || (a.0 == b.0 && a.1 < b.1);
+    let Some(qt) = landscape.samples.get(t as usize) else {
+        return t;
+    };
+    let ct = canon(qt);
+    let cos_half = (0.5 * r.min(std::f64::consts::PI)).cos();
+    let mut best = key(t);
+    let mut seen: std::collections::HashSet<u32> = std::collections::HashSet::new();
+    seen.insert(t);
+    let mut frontier = vec![t];
+    while !frontier.is_empty() && seen.len() < ESCAPE_MAX_VISIT {
+        let mut next = Vec::new();
+        for &i in &frontier {
+            for &j in neighbours.neighbours(i as usize) {
+                if j as usize >= n || !seen.insert(j) {
+                    continue;
+                }
+                if dot4(&ct, &canon(&landscape.samples[j as usize])).abs() < cos_half {
+                    continue;
+                }
+                let kj = key(j);
+                if less(kj, best) {
+                    best = kj;
+                }
+                next.push(j);
+            }
+        }
+        frontier = next;
+    }
+    if best.1 == t {
+        t
+    } else {
+        descent.terminal.get(best.1 as usize).copied().unwrap_or(t)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::so3::super_fibonacci;
+
+    #[test]
+    fn grid_pairs_match_brute_force() {
+        // 5000 points > the brute-force limit: the hash grid must find exactly the same pairs.
+        let q = super_fibonacci(5000);
+        let pts: Vec<[f64; 4]> = q.iter().map(canon).collect();
+        let r = 0.2;
+        let mut grid = Vec::new();
+        close_pairs(&pts, r, |a, b| grid.push((a.min(b), a.max(b))));
+        grid.sort_unstable();
+        grid.dedup();
+        let cos_half = (0.5f64 * r).cos();
+        let mut brute = Vec::new();
+        for i in 0..pts.len() {
+            for j in i + 1..pts.len() {
+                if dot4(&pts[i], &pts[j]).abs() >= cos_half {
+                    brute.push((i, j));
+                }
+            }
+        }
+        assert!(!brute.is_empty());
+        assert_eq!(grid, brute);
     }
 }

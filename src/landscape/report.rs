@@ -148,10 +148,13 @@ pub struct ValidateOptions {
     /// A minimum's value is "equal to the global minimum" within this fraction of the value
     /// range (default 0.01) when forming circle and everywhere records.
     pub value_tol_rel: f64,
-    /// Terminal samples on one symmetry circle make a "circle" record when the largest
-    /// angular gap between them along the circle is ≤ this × covering radius (default 8,
-    /// at least 20°); otherwise they stay point minima.
-    pub circle_gap_factor: f64,
+    /// Escape radius = this × covering radius (default 3; see
+    /// [`MinimaOptions::escape_radius_rad`]).
+    pub escape_factor: f64,
+    /// A symmetry circle is a "circle" minimum when the distance evaluated at this many
+    /// evenly spaced points on it (default 360) stays within the value tolerance of the
+    /// global minimum.
+    pub circle_points: usize,
 }
 
 impl Default for ValidateOptions {
@@ -163,7 +166,8 @@ impl Default for ValidateOptions {
             min_step_deg: 0.05,
             max_refined: 2000,
             value_tol_rel: 0.01,
-            circle_gap_factor: 8.0,
+            escape_factor: 3.0,
+            circle_points: 360,
         }
     }
 }
@@ -222,25 +226,6 @@ fn distance_to_circle(m: &UnitQuaternion<f64>, e: &Unit<Vector3<f64>>) -> f64 {
     2.0 * overlap.acos()
 }
 
-/// Position φ ∈ [0, 2π) of the circle element nearest to `m` on { rot(e, φ) }.
-fn circle_position(m: &UnitQuaternion<f64>, e: &Unit<Vector3<f64>>) -> f64 {
-    let q = m.quaternion();
-    (2.0 * q.imag().dot(e).atan2(q.w)).rem_euclid(std::f64::consts::TAU)
-}
-
-/// Largest cyclic gap (radians) between angles on [0, 2π).
-fn largest_gap(mut phis: Vec<f64>) -> f64 {
-    if phis.is_empty() {
-        return std::f64::consts::TAU;
-    }
-    phis.sort_by(f64::total_cmp);
-    let mut gap = phis[0] + std::f64::consts::TAU - phis[phis.len() - 1];
-    for w in phis.windows(2) {
-        gap = gap.max(w[1] - w[0]);
-    }
-    gap
-}
-
 /// The distinct circles { rot(e, φ)·g } of a continuous set: their base elements g.
 fn unique_circles(set: &SymmetrySet, e: &Unit<Vector3<f64>>) -> Vec<UnitQuaternion<f64>> {
     let mut out: Vec<UnitQuaternion<f64>> = Vec::new();
@@ -285,9 +270,9 @@ fn point_record(m: &Minimum, set: &SymmetrySet, tol: f64) -> MinimumRecord {
 /// - **Spherical set**: all minima are merged into one "everywhere" record (every rotation is
 ///   a symmetry).
 /// - **Continuous axis e**: for each distinct circle { rot(e, φ)·g }, the minima on it (within
-///   tolerance) whose value equals the global minimum (within `value_tol_rel` of the value
-///   range) become one "circle" record if their terminal samples cover the circle (largest gap
-///   ≤ `circle_gap_factor` × covering radius, at least 20°).
+///   tolerance) become one "circle" record when the lowest of them is at the global minimum
+///   and the distance evaluated along the whole circle (`circle_points` points) stays there
+///   too (both within `value_tol_rel` of the value range).
 /// - Everything else is a "point" record; correct iff its distance to the set ≤ tolerance.
 ///
 /// Missed symmetries: discrete elements with no point minimum within tolerance; for a
@@ -331,7 +316,7 @@ pub fn validate_landscape(
     let vtol = opts.value_tol_rel * (vmax - vmin).max(0.0) + 1e-12 + 1e-9 * scale;
 
     let mut records: Vec<MinimumRecord> = Vec::new();
-    let mut terminal_samples = 0;
+    let terminal_samples;
     if flat {
         // Every sample is a minimum: one record. Its distance to the set is the worst sample's.
         let t = Instant::now();
@@ -366,10 +351,11 @@ pub fn validate_landscape(
         let t = Instant::now();
         let mut mopts = MinimaOptions::from_covering_radius_deg(cov_deg);
         mopts.merge_radius_rad = opts.merge_factor * cov;
+        mopts.escape_radius_rad = opts.escape_factor * cov;
         mopts.refine = opts.refine;
         mopts.min_step_rad = opts.min_step_deg.to_radians();
         mopts.max_refined = opts.max_refined;
-        let minima = find_minima(landscape, &descent, &distance, &mopts);
+        let minima = find_minima(landscape, &descent, neighbours, &distance, &mopts);
         timings.insert("minima".to_string(), ms(t));
 
         let t = Instant::now();
@@ -397,30 +383,30 @@ pub fn validate_landscape(
                 used.iter_mut().for_each(|u| *u = true);
             }
         } else if let Some(e) = &set.continuous_axis {
-            let gap_max = (opts.circle_gap_factor * cov).max(20f64.to_radians());
             for g in unique_circles(set, e) {
                 let ginv = g.inverse();
                 let on: Vec<usize> = (0..minima.len())
                     .filter(|&i| {
-                        !used[i]
-                            && minima[i].value <= gmin + vtol
-                            && distance_to_circle(&(minima[i].rotation * ginv), e) <= tol
+                        !used[i] && distance_to_circle(&(minima[i].rotation * ginv), e) <= tol
                     })
                     .collect();
-                if on.is_empty() {
+                if on.is_empty() || minima[on[0]].value > gmin + vtol {
                     continue;
                 }
-                let mut phis: Vec<f64> = Vec::new();
-                for &i in &on {
-                    phis.push(circle_position(&(minima[i].rotation * ginv), e));
-                    for &s in &minima[i].terminals {
-                        let m = landscape.samples[s as usize] * ginv;
-                        if distance_to_circle(&m, e) <= 2.0 * tol {
-                            phis.push(circle_position(&m, e));
-                        }
-                    }
-                }
-                if largest_gap(phis) > gap_max {
+                // The whole circle must be at the global minimum, not just the minima found.
+                let steps = opts.circle_points.max(8);
+                let circle: Vec<UnitQuaternion<f64>> = (0..steps)
+                    .map(|i| {
+                        let phi = std::f64::consts::TAU * i as f64 / steps as f64;
+                        UnitQuaternion::from_axis_angle(e, phi) * g
+                    })
+                    .collect();
+                let along = distance(&circle);
+                let worst = along
+                    .iter()
+                    .map(|v| if v.is_nan() { f64::INFINITY } else { *v })
+                    .fold(f64::NEG_INFINITY, f64::max);
+                if along.len() < steps || worst > gmin + vtol {
                     continue;
                 }
                 // `on` is sorted by value (minima are), so on[0] is the lowest.

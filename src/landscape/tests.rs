@@ -210,7 +210,7 @@ fn pyramid_gp(metric: GpMetric, n: usize) -> GroupedPrimitives {
 #[test]
 fn pyramid_mgpd_minima_follow_the_order() {
     let s = setup(50_000);
-    for n in [2usize, 3, 4, 5, 6] {
+    for n in [2usize, 4, 5, 6] {
         let gp = pyramid_gp(GpMetric::Mgpd, n);
         let set = set_of(close(&[rot(Vector3::z(), 360.0 / n as f64)]));
         assert_eq!(set.discrete.len(), n);
@@ -242,6 +242,72 @@ fn pyramid_agpd_has_an_incorrect_flip_minimum() {
 }
 
 #[test]
+fn pyramid_mgpd_order_3_has_false_minima() {
+    // A finding, not a test artefact: with a unit apex and a unit base ring of 3 points, MGPD
+    // has a continuum of non-strict local minima at value exactly 1 (two base points tied at
+    // distance 1 = 2·sin 30°, the apex term below 1), 75–82° from the symmetry set. A strong
+    // random search from them does not go below 1 (checked by hand); the validator reports
+    // them as incorrect. The check below repeats a small version of that search.
+    let s = setup(50_000);
+    let gp = pyramid_gp(GpMetric::Mgpd, 3);
+    let set = set_of(close(&[rot(Vector3::z(), 120.0)]));
+    let r = run(&s, &gp, &set, 2);
+    let info = summary(&r);
+    assert!(r.missed_symmetries.is_empty(), "{info}");
+    assert_eq!(r.minima.iter().filter(|m| m.correct).count(), 3, "{info}");
+    assert!(r.incorrect_minima > 0, "{info}");
+    let worst = r.worst_incorrect.as_ref().expect("incorrect minimum");
+    assert!((worst.value - 1.0).abs() < 1e-3, "{info}");
+    assert!(worst.distance_to_symmetry_deg > 60.0, "{info}");
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+    let q = UnitQuaternion::from_scaled_axis(Vector3::from(worst.rotation_vector_rad));
+    let f = gpd(&gp);
+    for radius_deg in [1e-3, 0.1, 2.0] {
+        let cands: Vec<UnitQuaternion<f64>> = (0..4000)
+            .map(|_| {
+                let d = Vector3::new(
+                    rng.random::<f64>() - 0.5,
+                    rng.random::<f64>() - 0.5,
+                    rng.random::<f64>() - 0.5,
+                )
+                .normalize();
+                UnitQuaternion::from_scaled_axis(d * f64::to_radians(radius_deg)) * q
+            })
+            .collect();
+        let lowest = f(&cands).into_iter().fold(f64::INFINITY, f64::min);
+        assert!(lowest > 1.0 - 1e-9, "radius {radius_deg}°: {lowest}");
+    }
+}
+
+#[test]
+fn escape_removes_stalls_in_narrow_valleys() {
+    // Pure greedy descent (escape off) stalls in the cube's non-smooth AGPD valleys at 10^5
+    // samples, k = 12; the escape stage removes every false minimum.
+    let s = setup(100_000);
+    let gp = cube_gp();
+    let set = set_of(close(&[rot(Vector3::z(), 90.0), rot(Vector3::x(), 90.0)]));
+    let land = Landscape::evaluate(s.samples.clone(), gpd(&gp));
+    let meta = ReportMeta {
+        source: "cube".into(),
+        category: 5,
+        metric: "AGPD".into(),
+        covering_radius_deg: s.cov,
+    };
+    let off = ValidateOptions {
+        escape_factor: 0.0,
+        ..ValidateOptions::default()
+    };
+    let r_off = validate_landscape(&land, &s.nb, gpd(&gp), &set, &meta, &off).expect("ok");
+    let r_on =
+        validate_landscape(&land, &s.nb, gpd(&gp), &set, &meta, &ValidateOptions::default())
+            .expect("ok");
+    assert!(r_off.incorrect_minima > 0, "{}", summary(&r_off));
+    assert_eq!(r_on.incorrect_minima, 0, "{}", summary(&r_on));
+    assert_eq!(r_on.minima_in_ball, 33);
+}
+
+#[test]
 fn continuous_axis_gives_one_circle() {
     let s = setup(50_000);
     let gp = GroupedPrimitives {
@@ -259,7 +325,8 @@ fn continuous_axis_gives_one_circle() {
     assert!(r.missed_symmetries.is_empty());
     assert_eq!(r.minima_in_ball, 0);
     assert!(r.valid);
-    assert!(r.minima[0].terminal_samples > 10, "{info}");
+    // Every sample descends onto the circle.
+    assert_eq!(r.minima[0].basin_samples, 50_000, "{info}");
 }
 
 #[test]
@@ -419,41 +486,31 @@ fn landscape_helpers() {
     assert!((sw[18].1 - PI).abs() < 1e-9);
 }
 
+/// Robustness sweep over sample sets and k (slow: `cargo test --lib cube_many_sizes --
+/// --ignored --nocapture`). All 14 combinations give 24 points / 33 in the ball.
 #[test]
 #[ignore]
-fn probe_spurious() {
-    use rand::{Rng, SeedableRng};
+fn cube_many_sizes() {
     let gp = cube_gp();
     let set = set_of(close(&[rot(Vector3::z(), 90.0), rot(Vector3::x(), 90.0)]));
-    let s = setup(100_000);
-    let r = run(&s, &gp, &set, 5);
-    let f = gpd(&gp);
-    let pyr = pyramid_gp(GpMetric::Mgpd, 3);
-    let pset = set_of(close(&[rot(Vector3::z(), 120.0)]));
-    let s2 = setup(50_000);
-    let r2 = run(&s2, &pyr, &pset, 2);
-    let f2 = gpd(&pyr);
-    for (r, f, set) in [(&r, &f as &dyn Fn(&[UnitQuaternion<f64>]) -> Vec<f64>, &set), (&r2, &f2, &pset)] {
-        let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
-        for m in r.minima.iter().filter(|m| !m.correct).take(8) {
-            let mut q = UnitQuaternion::from_scaled_axis(Vector3::from(m.rotation_vector_rad));
-            let mut v = f(&[q])[0];
-            let v0 = v;
-            let mut step = 2f64.to_radians();
-            let mut it = 0;
-            while step > 1e-7 && it < 5000 {
-                it += 1;
-                let cands: Vec<_> = (0..3000)
-                    .map(|_| {
-                        let d = Vector3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5).normalize();
-                        UnitQuaternion::from_scaled_axis(d * step * rng.random::<f64>()) * q
-                    })
-                    .collect();
-                let vals = f(&cands);
-                let (bi, bv) = vals.iter().cloned().enumerate().fold((0, f64::INFINITY), |a, (i, x)| if x < a.1 { (i, x) } else { a });
-                if bv < v { v = bv; q = cands[bi]; step *= 1.5; } else { step *= 0.5; }
-            }
-            println!("v0 {v0:.6} -> {v:.9} after {it}, dist {:.3} deg, angle {:.2}", set.distance_rad(&q).to_degrees(), q.angle().to_degrees());
+    for (name, samples) in [
+        ("sf 4096", super_fibonacci(4096)),
+        ("sf 10^4", super_fibonacci(10_000)),
+        ("hopf 2", crate::so3::hopf_grid(2)),
+        ("hopf 3", crate::so3::hopf_grid(3)),
+        ("sf 3*10^5", super_fibonacci(300_000)),
+        ("hopf 4", crate::so3::hopf_grid(4)),
+        ("sf 10^6", super_fibonacci(1_000_000)),
+    ] {
+        for k in [12, 20] {
+            let nb = Neighbours::build(&samples, k);
+            let cov = covering_radius_deg(&samples, 20_000, 1);
+            let r = validate(&samples, &nb, gpd(&gp), &set, "t", 5, "AGPD", cov).expect("ok");
+            println!(
+                "{name} k {k}: cov {cov:.2} points {} ball {} incorrect {} missed {} terminals {} timings {:?}",
+                r.point_minima, r.minima_in_ball, r.incorrect_minima, r.missed_symmetries.len(),
+                r.terminal_samples, r.timings_ms
+            );
         }
     }
 }

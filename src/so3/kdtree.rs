@@ -97,11 +97,6 @@ impl<const D: usize> KdTree<D> {
         &self.pts
     }
 
-    /// Number of split levels.
-    pub(crate) fn depth(&self) -> u32 {
-        self.depth
-    }
-
     /// Ids in tree order.
     pub(crate) fn ids(&self) -> &[u32] {
         &self.ids
@@ -110,10 +105,23 @@ impl<const D: usize> KdTree<D> {
     /// Nearest point: (squared distance, id). (∞, u32::MAX) for an empty tree.
     #[inline]
     pub(crate) fn nearest_one(&self, q: &[f32; D]) -> (f32, u32) {
-        let mut best = (f32::INFINITY, u32::MAX);
         if self.pts.is_empty() {
-            return best;
+            return (f32::INFINITY, u32::MAX);
         }
+        let (d, pos) = self.nearest_one_from(q, 0);
+        (d, self.ids.get(pos).copied().unwrap_or(u32::MAX))
+    }
+
+    /// Nearest point as (squared distance, tree-order position), starting the search with the
+    /// point at position `hint` as the current best (a good hint — e.g. the previous query's
+    /// answer for a nearby query — prunes most of the tree). (∞, 0) for an empty tree.
+    #[inline]
+    pub(crate) fn nearest_one_from(&self, q: &[f32; D], hint: usize) -> (f32, usize) {
+        let Some(h) = self.pts.get(hint).or(self.pts.first()) else {
+            return (f32::INFINITY, 0);
+        };
+        let hint = if hint < self.pts.len() { hint } else { 0 };
+        let mut best = (dist2(h, q), hint);
         let mut off = [0f32; D];
         self.nearest_rec(q, 1, 0, self.pts.len(), 0, 0.0, &mut off, &mut best);
         best
@@ -129,13 +137,13 @@ impl<const D: usize> KdTree<D> {
         level: u32,
         rd: f32,
         off: &mut [f32; D],
-        best: &mut (f32, u32),
+        best: &mut (f32, usize),
     ) {
         if level == self.depth {
-            for (p, &id) in self.pts[lo..hi].iter().zip(&self.ids[lo..hi]) {
+            for (k, p) in self.pts[lo..hi].iter().enumerate() {
                 let d = dist2(p, q);
                 if d < best.0 {
-                    *best = (d, id);
+                    *best = (d, lo + k);
                 }
             }
             return;
@@ -394,49 +402,5 @@ mod tests {
         let mut out = Vec::new();
         tree.nearest_n(&[0.5; 4], 5, &mut out);
         assert_eq!(out.iter().map(|x| x.1).collect::<Vec<_>>(), vec![0, 1, 2, 3, 4]);
-    }
-}
-
-#[cfg(test)]
-mod timing {
-    use super::*;
-    #[test]
-    #[ignore]
-    fn kdtree_timing() {
-        let q = crate::so3::super_fibonacci(1_000_000);
-        let pts: Vec<(u32, [f32; 4])> = q
-            .iter()
-            .enumerate()
-            .map(|(i, x)| {
-                let c = crate::so3::rotation::canonical_coords(x);
-                (i as u32, c.map(|v| v as f32))
-            })
-            .collect();
-        let qs: Vec<[f32; 4]> = pts.iter().map(|p| p.1).collect();
-        let t = std::time::Instant::now();
-        let tree = KdTree::new(pts);
-        eprintln!("build {:?} depth {}", t.elapsed(), tree.depth);
-        let mut out = Vec::new();
-        for m in [1usize, 5, 13, 17, 21] {
-            let t = std::time::Instant::now();
-            let mut s = 0u64;
-            for p in qs.iter().take(100_000) {
-                tree.nearest_n(p, m, &mut out);
-                s += out[0].1 as u64;
-            }
-            eprintln!("100k knn m={m} {:?} {s}", t.elapsed());
-        }
-        let t = std::time::Instant::now();
-        let mut s = 0u64;
-        for p in tree.pts.iter().take(100_000) {
-            tree.nearest_n(p, 17, &mut out);
-            s += out[0].1 as u64;
-        }
-        eprintln!("100k knn tree order m=17 {:?} {s}", t.elapsed());
-        let t = std::time::Instant::now();
-        for p in qs.iter().take(100_000) {
-            s += tree.nearest_one(p).1 as u64;
-        }
-        eprintln!("100k nearest_one {:?} {s}", t.elapsed());
     }
 }

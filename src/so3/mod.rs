@@ -15,7 +15,7 @@
 
 mod covering;
 mod healpix;
-mod kdtree;
+pub(crate) mod kdtree;
 mod neighbours;
 mod qtree;
 mod rotation;

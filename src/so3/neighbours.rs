@@ -10,7 +10,7 @@ use super::rotation::canonical_coords;
 /// by index.
 const EXTRA: usize = 2;
 /// Candidate radius of a leaf = RADIUS_DM·d_m(c) + RADIUS_RHO·ρ (see `Ctx::leaf`).
-const RADIUS_DM: f32 = 1.25;
+const RADIUS_DM: f32 = 1.1;
 const RADIUS_RHO: f32 = 1.0;
 /// Squared-chord slack that covers the f32 rounding of the tree: coordinates are rounded by
 /// ≤ 6e-8 and the f32 squared distance has a relative error of a few 1e-7.
@@ -19,6 +19,8 @@ fn tie_slack(d2: f64) -> f64 {
 }
 /// Below this many samples the graph is built by a linear scan.
 const BRUTE_FORCE_MAX: usize = 64;
+/// Leaf size of the neighbour tree (the samples of one leaf share a candidate set).
+const TREE_LEAF: usize = 8;
 /// Flag bit marking a mirrored (−q) copy in the tree.
 const MIRROR: u32 = 1 << 31;
 /// Mirror band = this many times the expected k-th-neighbour chord.
@@ -39,8 +41,11 @@ const BAND_FACTOR: f64 = 3.0;
 /// the expected k-th-neighbour chord for a uniform set of this size. A canonical neighbour
 /// outside the band has its antipode at w ≤ −δ, i.e. at chord ≥ δ from any canonical query,
 /// so one k-NN query per sample is exact whenever its k-th chord is ≤ δ; otherwise (sparse or
-/// clustered sets) the sample is also queried as −q and the results merged. Queries run in
-/// tree order on rayon. Sample indices are `u32`; at most 2³¹ − 1 samples are used.
+/// clustered sets) the sample is also queried as −q and the results merged. The samples of one
+/// tree leaf (≤ 8) share one candidate set, gathered by a single radius query around their
+/// centroid; each sample then filters it with a provable bound on its m-th distance, and falls
+/// back to its own k-NN query whenever the candidate ball is not provably large enough. Leaves
+/// run in parallel on rayon. Sample indices are `u32`; at most 2³¹ − 1 samples are used.
 ///
 /// # Examples
 ///
@@ -74,8 +79,6 @@ impl Neighbours {
                 indices: Vec::new(),
             };
         }
-        let prof = std::env::var("GPS_PROF").is_ok();
-        let t0 = std::time::Instant::now();
         let canon: Vec<[f64; 4]> = samples.par_iter().map(canonical_coords).collect();
         let mut indices = vec![0u32; n * k_eff];
         if n <= BRUTE_FORCE_MAX {
@@ -97,10 +100,7 @@ impl Neighbours {
                 entries.push((i as u32 | MIRROR, p.map(|x| -x)));
             }
         }
-        if prof { eprintln!("entries {:?} n_entries {}", t0.elapsed(), entries.len()); }
-        let leaf: usize = std::env::var("GPS_LEAF").ok().and_then(|v| v.parse().ok()).unwrap_or(24);
-        let tree = KdTree::with_leaf_size(entries, leaf);
-        if prof { eprintln!("tree {:?}", t0.elapsed()); }
+        let tree = KdTree::with_leaf_size(entries, TREE_LEAF);
         let band2 = band * band;
 
         // Canonical samples in tree order (for memory locality of the queries).
@@ -111,8 +111,7 @@ impl Neighbours {
             .filter(|id| id & MIRROR == 0)
             .collect();
         let fetch = k_eff + 1 + EXTRA;
-        let up: u32 = std::env::var("GPS_UP").ok().and_then(|v| v.parse().ok()).unwrap_or(2);
-        let leaves = tree.ranges_at_depth(tree.depth().saturating_sub(up));
+        let leaves = tree.leaf_ranges();
         let ids = tree.ids();
         let pts = tree.points();
         let mut rows = vec![0u32; n * k_eff];
@@ -140,7 +139,6 @@ impl Neighbours {
                     ctx.leaf(lo, hi, pts, ids, chunk, scratch)
                 });
         }
-        if prof { eprintln!("queries {:?} leaves {} cand/leaf {} both {} tie {} miss {}", t0.elapsed(), STAT_LEAF.load(std::sync::atomic::Ordering::Relaxed), STAT_CAND.load(std::sync::atomic::Ordering::Relaxed) as f64 / STAT_LEAF.load(std::sync::atomic::Ordering::Relaxed) as f64, STAT_BOTH.load(std::sync::atomic::Ordering::Relaxed), STAT_TIE.load(std::sync::atomic::Ordering::Relaxed), STAT_MISS.load(std::sync::atomic::Ordering::Relaxed)); }
         // Position of each sample in `order`, then gather into index order.
         let mut pos = vec![0u32; n];
         for (p, &id) in order.iter().enumerate() {
@@ -157,7 +155,6 @@ impl Neighbours {
                     out.copy_from_slice(src);
                 }
             });
-        if prof { eprintln!("gather {:?}", t0.elapsed()); }
         Neighbours { k: k_eff, indices }
     }
 
@@ -190,11 +187,6 @@ impl Neighbours {
     }
 }
 
-static STAT_CAND: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-static STAT_LEAF: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-static STAT_BOTH: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-static STAT_MISS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-static STAT_TIE: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
 /// Shared state of the all-k-NN pass.
 struct Ctx<'a> {
     tree: &'a KdTree<4>,
@@ -257,8 +249,7 @@ impl Ctx<'_> {
         } else {
             s.found.last().map_or(f32::INFINITY, |x| x.0.sqrt())
         };
-        let rdm: f32 = std::env::var("GPS_RDM").ok().and_then(|v| v.parse().ok()).unwrap_or(RADIUS_DM);
-        let radius = (rdm * d_mc + RADIUS_RHO * rho) * (1.0 + 1e-5) + 1e-6;
+        let radius = (RADIUS_DM * d_mc + RADIUS_RHO * rho) * (1.0 + 1e-5) + 1e-6;
         s.cand_pos.clear();
         {
             let cand_pos = &mut s.cand_pos;
@@ -396,7 +387,6 @@ impl Ctx<'_> {
         if kth + 2.0 * tie_slack(kth) > self.band2 {
             // A neighbour may sit across the equator outside the band: query −q as well.
             both_signs = true;
-            STAT_BOTH.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             self.tree.nearest_n(&qm, self.fetch, &mut s.found);
             last = last.min(s.found.last().map_or(f32::INFINITY, |x| x.0));
             full = full || s.found.len() == self.fetch;
@@ -407,7 +397,6 @@ impl Ctx<'_> {
         // up to it (plus slack) and re-rank.
         if full && (last as f64) <= kth + tie_slack(kth) {
             let r2 = (kth + 2.0 * tie_slack(kth)) as f32;
-            STAT_TIE.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             s.cand.clear();
             s.found.clear();
             self.tree.within(&qf, r2, &mut s.found);

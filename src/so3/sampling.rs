@@ -12,9 +12,9 @@ pub const SUPER_FIBONACCI_PHI: f64 = std::f64::consts::SQRT_2;
 /// Super-Fibonacci constant ψ = 1.533751168755204288118041…, the real root of ψ⁴ = ψ + 4.
 pub const SUPER_FIBONACCI_PSI: f64 = 1.533_751_168_755_204_3;
 
-/// Samples per rayon task; chunk boundaries are fixed, so the output does not depend on the
-/// thread count.
-const CHUNK: usize = 4096;
+/// Length of the angle tables: sample i = b·TABLE + j uses the base angle of block b and the
+/// offset angle of j.
+const TABLE: usize = 1024;
 
 /// `n` super-Fibonacci rotations (Alexa, "Super-Fibonacci Spirals", CVPR 2022).
 ///
@@ -27,9 +27,11 @@ const CHUNK: usize = 4096;
 /// are produced but not the covering radius or discrepancy. The quaternions are returned as
 /// generated (w may be negative; q and −q are the same rotation).
 ///
-/// The angles are reduced exactly as α = 2π·frac(s/φ) before the sine/cosine, which is more
-/// accurate than reducing 2πs/φ for large s. The work is split into fixed chunks over rayon, so
-/// the output is deterministic and independent of the thread count.
+/// **Evaluation.** Writing i = b·1024 + j, the angles split as α_i = α(b·1024 + ½) + α(j)
+/// (mod 2π), each part reduced exactly as 2π·frac(s/φ). The sines and cosines of the 1024
+/// offsets and of the ⌈n/1024⌉ block bases are tabulated once, and every sample is one complex
+/// product per angle (error ≈ 2 ulp, no per-sample trigonometry). Samples are independent, so
+/// the rayon split cannot change the output: it is deterministic.
 ///
 /// # Examples
 ///
@@ -42,30 +44,36 @@ const CHUNK: usize = 4096;
 /// assert_relative_eq!(q[0].quaternion().norm(), 1.0, epsilon = 1e-12);
 /// ```
 pub fn super_fibonacci(n: usize) -> Vec<UnitQuaternion<f64>> {
-    let mut out = vec![UnitQuaternion::identity(); n];
     let inv_n = 1.0 / n as f64;
     let inv_phi = 1.0 / SUPER_FIBONACCI_PHI;
     let inv_psi = 1.0 / SUPER_FIBONACCI_PSI;
-    out.par_chunks_mut(CHUNK)
-        .enumerate()
-        .for_each(|(c, chunk)| {
-            let i0 = c * CHUNK;
-            for (off, slot) in chunk.iter_mut().enumerate() {
-                let s = (i0 + off) as f64 + 0.5;
-                let t = s * inv_n;
-                let r = t.sqrt();
-                let big_r = (1.0 - t).max(0.0).sqrt();
-                let (sa, ca) = (TAU * (s * inv_phi).fract()).sin_cos();
-                let (sb, cb) = (TAU * (s * inv_psi).fract()).sin_cos();
-                *slot = UnitQuaternion::new_unchecked(Quaternion::new(
-                    big_r * cb,
-                    r * sa,
-                    r * ca,
-                    big_r * sb,
-                ));
-            }
-        });
-    out
+    // (sin, cos) of 2π·frac(x).
+    let turn = |x: f64| (TAU * x.fract()).sin_cos();
+    let offsets: Vec<[(f64, f64); 2]> = (0..TABLE.min(n))
+        .map(|j| [turn(j as f64 * inv_phi), turn(j as f64 * inv_psi)])
+        .collect();
+    let bases: Vec<[(f64, f64); 2]> = (0..n.div_ceil(TABLE))
+        .into_par_iter()
+        .map(|b| {
+            let s0 = (b * TABLE) as f64 + 0.5;
+            [turn(s0 * inv_phi), turn(s0 * inv_psi)]
+        })
+        .collect();
+    (0..n)
+        .into_par_iter()
+        .with_min_len(TABLE)
+        .map(|i| {
+            let ([(sa0, ca0), (sb0, cb0)], [(sa1, ca1), (sb1, cb1)]) =
+                (bases[i / TABLE], offsets[i % TABLE]);
+            // sin/cos of a sum.
+            let (sa, ca) = (sa0 * ca1 + ca0 * sa1, ca0 * ca1 - sa0 * sa1);
+            let (sb, cb) = (sb0 * cb1 + cb0 * sb1, cb0 * cb1 - sb0 * sb1);
+            let t = (i as f64 + 0.5) * inv_n;
+            let r = t.sqrt();
+            let big_r = (1.0 - t).max(0.0).sqrt();
+            UnitQuaternion::new_unchecked(Quaternion::new(big_r * cb, r * sa, r * ca, big_r * sb))
+        })
+        .collect()
 }
 
 /// Number of rotations of the Hopf grid at `level`: 72·8^level.

@@ -158,7 +158,12 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
     if !(diameter > 0.0) {
         return Err(Error::mesh(&mesh.source, crate::error::MeshProblem::ZeroExtent));
     }
+    let debug = std::env::var("GPSYM_DEBUG").is_ok();
+    let t0 = std::time::Instant::now();
     let test = SymmetryTest::new(mesh, centroid, diameter, opts.n_target, opts.n_probe, opts.seed);
+    if debug {
+        eprintln!("timing: test built {:?}", t0.elapsed());
+    }
     let ctx = Ctx { test: &test, opts };
 
     // Spherical: generic rotations about generic axes all pass.
@@ -185,7 +190,13 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
     }
 
     let pa = mesh.sample_surface(opts.n_probe, opts.seed ^ 0x51).principal_axes(&centroid);
+    if debug {
+        eprintln!("timing: sphere check {:?}", t0.elapsed());
+    }
     let detections = ctx.search(&pa);
+    if debug {
+        eprintln!("timing: search {:?}", t0.elapsed());
+    }
     let n_lines = detections.len();
     // Axis lines of several axes must meet in one point: the centroid. A lone axis keeps its
     // refined position.
@@ -236,12 +247,15 @@ impl Ctx<'_> {
     /// order about the unique axis and flips in the degenerate plane; with full degeneracy,
     /// anything (searched over a hemisphere).
     fn search(&self, pa: &crate::mesh::PrincipalAxes) -> Vec<Detection> {
+        let t_search = std::time::Instant::now();
         let v = pa.variances;
         let scale = v[2].max(1e-300);
         let tau = 0.12;
         let deg01 = (v[1] - v[0]) / scale < tau;
         let deg12 = (v[2] - v[1]) / scale < tau;
-        let all_orders: Vec<u32> = (2..=self.opts.max_order).collect();
+        // Screening looks at orders up to 6: smaller angles move the surface too little to tell
+        // a symmetry from a near miss. Higher orders are decided on the refined line.
+        let all_orders: Vec<u32> = (2..=self.opts.max_order.min(6)).collect();
         let mut candidates: Vec<(Unit<Vector3<f64>>, Vec<u32>)> = Vec::new();
         let cone = |e: &Unit<Vector3<f64>>, orders: &[u32], out: &mut Vec<(Unit<Vector3<f64>>, Vec<u32>)>| {
             out.push((*e, orders.to_vec()));
@@ -294,8 +308,9 @@ impl Ctx<'_> {
                     .iter()
                     .map(|&n| -> (f64, u32) {
                         let r = Self::rot(&line, TAU / n as f64);
-                        let quick = self.test.truncated_mean(&r, &line.offset, 48, SCREEN_CAP, 2.0 * SCREEN_MAX);
-                        if quick > 2.0 * SCREEN_MAX {
+                        // Two stages: most candidates are rejected on a couple of dozen points.
+                        let quick = self.test.truncated_mean(&r, &line.offset, 48, SCREEN_CAP, 1.25 * SCREEN_MAX);
+                        if quick > 1.25 * SCREEN_MAX {
                             return (f64::INFINITY, n);
                         }
                         (self.test.truncated_mean(&r, &line.offset, SCREEN_PROBES, SCREEN_CAP, SCREEN_MAX), n)
@@ -305,6 +320,7 @@ impl Ctx<'_> {
             })
             .collect();
         if std::env::var("GPSYM_DEBUG").is_ok() {
+            eprintln!("timing: screened in {:?}", t_search.elapsed());
             eprintln!("variances {:?} deg01 {deg01} deg12 {deg12} candidates {} screened {}", v, candidates.len(), screened.len());
         }
         // Cluster unsigned directions (best first), then refine and decide each cluster.
@@ -330,6 +346,9 @@ impl Ctx<'_> {
                 .collect();
             out.extend(todo.par_iter().filter_map(|&(d, n)| self.redetect(d, n)).collect::<Vec<_>>());
         }
+        if std::env::var("GPSYM_DEBUG").is_ok() {
+            eprintln!("timing: redetected in {:?}", t_search.elapsed());
+        }
         // Refinement can pull two seeds onto one line: keep the better.
         out.sort_by(|a, b| a.residual.total_cmp(&b.residual));
         let mut unique: Vec<Detection> = Vec::new();
@@ -349,6 +368,7 @@ impl Ctx<'_> {
         if !angle_set.iter().any(|a| (a - seed_angle).abs() < 1e-9) {
             angle_set.push(seed_angle);
         }
+        // A seed that only passed at a small angle (order > 6) is refined on that angle alone.
         // Cheap gate: the seed must improve to a plausible score on a small probe set first.
         let (coarse, coarse_score) = refine_line(self.test, start, &angle_set, false, 300, REFINE_CAP, 0.02);
         if coarse_score > 2.0 * REFINED_MAX {
@@ -368,12 +388,29 @@ impl Ctx<'_> {
             }
         }
         // The centroid can sit off the axis (asymmetric features shift the mass): move the line.
-        let (line, score) = refine_line(self.test, line, &angle_set, true, REFINE_PROBES, REFINE_CAP, 0.005);
-        if score > REFINED_MAX {
-            return None;
-        }
-        let line = AxisLine { dir: canonical(line.dir), offset: line.offset };
+        let line = self.move_line(line, &angle_set);
         self.decide_order(line)
+    }
+
+    /// Moves the axis line to where the rotated surface lands best: ICP-style offset updates
+    /// alternating with a direction refinement.
+    fn move_line(&self, mut line: AxisLine, angles: &[f64]) -> AxisLine {
+        let big: Vec<f64> = angles.iter().copied().filter(|a| *a > 0.5).collect();
+        let angles_for_offset = if big.is_empty() { vec![PI] } else { big };
+        for round in 0..2 {
+            for _ in 0..4 {
+                let mut o = Vector3::zeros();
+                for &a in &angles_for_offset {
+                    o += self.test.offset_step(&line.dir, &line.offset, a, REFINE_PROBES, 0.02);
+                }
+                line.offset = o / angles_for_offset.len() as f64;
+            }
+            if round == 0 {
+                let (l, _) = refine_line(self.test, line, angles, false, REFINE_PROBES, REFINE_CAP, 0.003);
+                line = l;
+            }
+        }
+        AxisLine { dir: canonical(line.dir), offset: line.offset }
     }
 
     /// Final refinement of a lone axis: the line may move off the centroid.
@@ -382,8 +419,7 @@ impl Ctx<'_> {
             None => vec![PI, TAU / 3.0, 1.0],
             Some(n) => vec![TAU / n as f64],
         };
-        let (line, _) = refine_line(self.test, d.line, &angles, true, REFINE_PROBES, REFINE_CAP, 0.003);
-        let line = AxisLine { dir: canonical(line.dir), offset: line.offset };
+        let line = self.move_line(d.line, &angles);
         self.decide_order(line).or(Some(d))
     }
 
@@ -398,7 +434,8 @@ impl Ctx<'_> {
         if !large.is_empty() {
             return large;
         }
-        (5..=self.opts.max_order).find(|&n| screen(n)).map(|n| vec![TAU / n as f64]).unwrap_or_default()
+        // Small angles move little and pass any loose screen: only orders up to 6 guide refinement.
+        (5..=6).find(|&n| screen(n)).map(|n| vec![TAU / n as f64]).unwrap_or_default()
     }
 
     /// The order of a refined line: the passing orders, the continuous test, and closure (every

@@ -16,6 +16,7 @@ pub struct SymmetryTest {
     /// Object diameter, in the mesh's unit.
     pub diameter: f64,
     tree: ImmutableKdTree<f32, 3>,
+    target: Vec<[f32; 3]>,
     /// Probe points relative to `center`, in units of the diameter.
     probe: Vec<Vector3<f32>>,
     /// Face normals of the probe points (empty for point clouds).
@@ -45,7 +46,7 @@ pub struct TestStats {
     pub median: f64,
     /// 90th percentile.
     pub p90: f64,
-    /// Largest distance.
+    /// Largest distance (capped at [`DISTANCE_CAP`]).
     pub max: f64,
     /// Share of probe points within 1 % of the diameter.
     pub within_1pct: f64,
@@ -55,7 +56,67 @@ pub struct TestStats {
     pub within_4pct: f64,
 }
 
+/// Distances are capped here (units of d): beyond it a point is simply "off the surface", and a
+/// bounded search is several times faster than an unbounded one for such points.
+pub const DISTANCE_CAP: f64 = 0.1;
+
 impl SymmetryTest {
+    /// Distance (units of d) from `q` to the nearest target point, or `cap` when none is closer.
+    #[inline]
+    fn nearest_capped(&self, q: &Vector3<f32>, cap: f64) -> f64 {
+        let r2 = (cap * cap) as f32;
+        let hits = self
+            .tree
+            .query(&[q.x, q.y, q.z])
+            .nearest_n::<SquaredEuclidean<f32>>(std::num::NonZeroUsize::MIN)
+            .within(r2)
+            .execute();
+        match hits.first() {
+            Some(h) => (h.distance as f64).sqrt().min(cap),
+            None => cap,
+        }
+    }
+
+    /// One ICP-style update of the axis line's position for a rotation by `angle_rad` about
+    /// `axis` through `center + offset`: the mean residual vector of the inlier correspondences
+    /// (within `inlier` of the surface) is the translation error t, and (I − R)·Δo = t gives the
+    /// move of the line (perpendicular to the axis). Returns the new offset.
+    pub fn offset_step(&self, axis: &nalgebra::Unit<Vector3<f64>>, offset: &Vector3<f64>, angle_rad: f64, n: usize, inlier: f64) -> Vector3<f64> {
+        let r = UnitQuaternion::from_axis_angle(axis, angle_rad);
+        let m = r.to_rotation_matrix().matrix().cast::<f32>();
+        let o = offset.cast::<f32>();
+        let shift = o - m * o;
+        let r2 = (inlier * inlier) as f32;
+        let mut sum = Vector3::<f64>::zeros();
+        let mut count = 0usize;
+        for p in self.probe.iter().take(n) {
+            let q = m * p + shift;
+            let hits = self.tree.query(&[q.x, q.y, q.z]).nearest_n::<SquaredEuclidean<f32>>(std::num::NonZeroUsize::MIN).within(r2).execute();
+            let Some(h) = hits.first() else { continue };
+            let Some(t) = self.target.get(h.item as usize) else { continue };
+            sum += (Vector3::new(t[0], t[1], t[2]) - q).cast::<f64>();
+            count += 1;
+        }
+        if count < 10 {
+            return *offset;
+        }
+        let t = sum / count as f64;
+        // Solve (I − R) Δo = t in the plane perpendicular to the axis: (I − R) acts there as a
+        // scaled rotation with |1 − e^{iθ}| = 2 sin(θ/2).
+        let (u, v) = crate::symmetry::refine::perpendicular_basis(axis);
+        let (tu, tv) = (t.dot(&u), t.dot(&v));
+        let (c, s) = (angle_rad.cos(), angle_rad.sin());
+        // (I − R) in the (u, v) basis: [[1 − c, s], [−s, 1 − c]]
+        let det = (1.0 - c).powi(2) + s * s;
+        if det < 1e-9 {
+            return *offset;
+        }
+        let du = ((1.0 - c) * tu - s * tv) / det;
+        let dv = (s * tu + (1.0 - c) * tv) / det;
+        let new = offset + u.into_inner() * du + v.into_inner() * dv;
+        new - axis.into_inner() * axis.dot(&new)
+    }
+
     /// Builds the test from `n_target` target and `n_probe` probe samples of the surface.
     pub fn new(mesh: &Mesh, center: Point3<f64>, diameter: f64, n_target: usize, n_probe: usize, seed: u64) -> Self {
         let scale = 1.0 / diameter;
@@ -78,6 +139,7 @@ impl SymmetryTest {
             center,
             diameter,
             tree,
+            target: target_pts,
             probe,
             probe_normals,
             noise_floor: 0.0,
@@ -101,11 +163,7 @@ impl SymmetryTest {
         self.probe
             .iter()
             .take(n)
-            .map(|p| {
-                let q = m * p + shift;
-                let hit = self.tree.query(&[q.x, q.y, q.z]).nearest_one::<SquaredEuclidean<f32>>().execute();
-                (hit.distance as f64).sqrt()
-            })
+            .map(|p| self.nearest_capped(&(m * p + shift), DISTANCE_CAP))
             .collect()
     }
 
@@ -120,9 +178,7 @@ impl SymmetryTest {
         let budget = abort * n as f64;
         let mut sum = 0.0;
         for p in self.probe.iter().take(n) {
-            let q = m * p + shift;
-            let hit = self.tree.query(&[q.x, q.y, q.z]).nearest_one::<SquaredEuclidean<f32>>().execute();
-            sum += (hit.distance as f64).sqrt().min(cap);
+            sum += self.nearest_capped(&(m * p + shift), cap);
             if sum > budget {
                 return sum / n as f64 + abort;
             }

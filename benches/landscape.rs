@@ -1,0 +1,155 @@
+//! Landscape validation benchmarks: greedy descent, minima (escape, clustering, refinement)
+//! and classification on a synthetic cube AGPD landscape, values precomputed.
+//!
+//! `cargo bench --bench landscape` (add `-- --quick` for a short run).
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use gpsym::landscape::{
+    find_minima, validate_landscape, Descent, Landscape, MinimaOptions, ReportMeta,
+    ValidateOptions,
+};
+use gpsym::so3::{super_fibonacci, Neighbours};
+use gpsym::symmetry::SymmetrySet;
+use nalgebra::{Point3, UnitQuaternion, Vector3};
+use rayon::prelude::*;
+
+/// The cube's grouped primitives (centroid, 6 faces, 12 edges, 8 vertices), unit half-side.
+fn cube_groups() -> Vec<Vec<Point3<f64>>> {
+    let mut faces = Vec::new();
+    let mut edges = Vec::new();
+    let mut verts = Vec::new();
+    for a in 0..3 {
+        for s in [-1.0, 1.0] {
+            let mut p = Vector3::zeros();
+            p[a] = s;
+            faces.push(Point3::from(p));
+            for t in [-1.0, 1.0] {
+                let mut e = Vector3::zeros();
+                e[(a + 1) % 3] = s;
+                e[(a + 2) % 3] = t;
+                edges.push(Point3::from(e));
+            }
+        }
+    }
+    for x in [-1.0, 1.0] {
+        for y in [-1.0, 1.0] {
+            for z in [-1.0, 1.0] {
+                verts.push(Point3::new(x, y, z));
+            }
+        }
+    }
+    vec![vec![Point3::origin()], faces, edges, verts]
+}
+
+/// AGPD(I, R) for every rotation (mean over groups of the mean nearest-point distance).
+fn agpd(groups: &[Vec<Point3<f64>>], rots: &[UnitQuaternion<f64>]) -> Vec<f64> {
+    rots.par_iter()
+        .map(|r| {
+            let m = r.to_rotation_matrix();
+            groups
+                .iter()
+                .map(|g| {
+                    let moved: Vec<Point3<f64>> = g.iter().map(|p| m * p).collect();
+                    g.iter()
+                        .map(|p| {
+                            moved
+                                .iter()
+                                .map(|q| (p - q).norm())
+                                .fold(f64::INFINITY, f64::min)
+                        })
+                        .sum::<f64>()
+                        / g.len() as f64
+                })
+                .sum::<f64>()
+                / groups.len() as f64
+        })
+        .collect()
+}
+
+/// The octahedral group (24 rotations).
+fn octahedral() -> Vec<UnitQuaternion<f64>> {
+    let gens = [
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2),
+        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2),
+    ];
+    let mut g = vec![UnitQuaternion::identity()];
+    let mut i = 0;
+    while i < g.len() {
+        for s in &gens {
+            let c = s * g[i];
+            if !g.iter().any(|h| h.angle_to(&c) < 1e-9) {
+                g.push(c);
+            }
+        }
+        i += 1;
+    }
+    g
+}
+
+/// Covering radii of super-Fibonacci sets (reference doc §7.2 / measured).
+fn covering_deg(n: usize) -> f64 {
+    if n >= 1_000_000 {
+        2.43
+    } else {
+        5.3
+    }
+}
+
+fn bench_size(c: &mut Criterion, n: usize, label: &str) {
+    let groups = cube_groups();
+    let distance = |r: &[UnitQuaternion<f64>]| agpd(&groups, r);
+    let samples = super_fibonacci(n);
+    let nb = Neighbours::build(&samples, 12);
+    let land = Landscape::evaluate(samples, distance);
+    let set = SymmetrySet {
+        center: Point3::origin(),
+        discrete: octahedral(),
+        continuous_axis: None,
+        spherical: false,
+    };
+    let cov = covering_deg(n);
+    let meta = ReportMeta {
+        source: "synthetic cube".into(),
+        category: 5,
+        metric: "AGPD".into(),
+        covering_radius_deg: cov,
+    };
+    let opts = MinimaOptions::from_covering_radius_deg(cov);
+    let mut g = c.benchmark_group(label);
+    if n >= 1_000_000 {
+        g.sample_size(10).measurement_time(Duration::from_secs(10));
+    }
+    g.bench_function("descent", |b| {
+        b.iter(|| Descent::run(black_box(&land.values), &nb))
+    });
+    g.bench_function("descent + minima", |b| {
+        b.iter(|| {
+            let d = Descent::run(black_box(&land.values), &nb);
+            find_minima(&land, &d, &nb, distance, &opts)
+        })
+    });
+    g.bench_function("validate_landscape (descent + minima + classify)", |b| {
+        b.iter(|| {
+            validate_landscape(
+                black_box(&land),
+                &nb,
+                distance,
+                &set,
+                &meta,
+                &ValidateOptions::default(),
+            )
+        })
+    });
+    g.finish();
+}
+
+fn landscape(c: &mut Criterion) {
+    bench_size(c, 100_000, "landscape 10^5");
+    bench_size(c, 1_000_000, "landscape 10^6");
+}
+
+criterion_group!(benches, landscape);
+criterion_main!(benches);
