@@ -8,8 +8,7 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use gpsym::landscape::{
-    find_minima, validate_landscape, Descent, Landscape, MinimaOptions, ReportMeta,
-    ValidateOptions,
+    find_minima, validate_landscape, Descent, Landscape, MinimaOptions, ReportMeta, ValidateOptions,
 };
 use gpsym::so3::{super_fibonacci, Neighbours};
 use gpsym::symmetry::SymmetrySet;

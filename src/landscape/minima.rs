@@ -422,12 +422,16 @@ fn escape_target(
     opts: &MinimaOptions,
 ) -> u32 {
     let r = opts.escape_radius_rad;
-    if !(r > 0.0) {
+    if r.is_nan() || r <= 0.0 {
         return t;
     }
     let n = landscape.samples.len();
     let key = |i: u32| -> (f64, u32) {
-        let v = landscape.values.get(i as usize).copied().unwrap_or(f64::NAN);
+        let v = landscape
+            .values
+            .get(i as usize)
+            .copied()
+            .unwrap_or(f64::NAN);
         (if v.is_nan() { f64::INFINITY } else { v }, i)
     };
     let less = |a: (f64, u32), b: (f64, u32)| a.0 < b.0 || (a.0 == b.0 && a.1 < b.1);

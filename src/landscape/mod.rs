@@ -29,7 +29,7 @@ mod report;
 mod tests;
 
 pub use descent::Descent;
-pub use minima::{find_minima, refine_minima, Minimum, MinimaOptions};
+pub use minima::{find_minima, refine_minima, MinimaOptions, Minimum};
 pub use report::{
     validate, validate_landscape, MinimumKind, MinimumRecord, MissedSymmetry, ReportMeta,
     ValidateOptions, ValidateReport,

@@ -7,7 +7,7 @@ use nalgebra::{Unit, UnitQuaternion, Vector3};
 use serde::Serialize;
 
 use super::descent::Descent;
-use super::minima::{find_minima, Minimum, MinimaOptions};
+use super::minima::{find_minima, MinimaOptions, Minimum};
 use super::Landscape;
 use crate::so3::{geodesic_angle, rotation_vector, Neighbours};
 use crate::symmetry::SymmetrySet;
@@ -359,10 +359,7 @@ pub fn validate_landscape(
         timings.insert("minima".to_string(), ms(t));
 
         let t = Instant::now();
-        let gmin = minima
-            .iter()
-            .map(|m| m.value)
-            .fold(f64::INFINITY, f64::min);
+        let gmin = minima.iter().map(|m| m.value).fold(f64::INFINITY, f64::min);
         let mut used = vec![false; minima.len()];
         if set.spherical {
             if let Some(best) = minima.first() {
@@ -462,13 +459,7 @@ pub fn validate_landscape(
         .collect();
     let minima_in_ball = points
         .iter()
-        .map(|r| {
-            if r.angle_deg >= 180.0 - tol_deg {
-                2
-            } else {
-                1
-            }
-        })
+        .map(|r| if r.angle_deg >= 180.0 - tol_deg { 2 } else { 1 })
         .sum();
     timings.insert("total".to_string(), ms(t_total));
     Ok(ValidateReport {
@@ -499,7 +490,11 @@ fn record_rotation(r: &MinimumRecord) -> UnitQuaternion<f64> {
 }
 
 /// The elements of `set` that no record reaches within `tol` (radians).
-fn missed_symmetries(records: &[MinimumRecord], set: &SymmetrySet, tol: f64) -> Vec<MissedSymmetry> {
+fn missed_symmetries(
+    records: &[MinimumRecord],
+    set: &SymmetrySet,
+    tol: f64,
+) -> Vec<MissedSymmetry> {
     if records.iter().any(|r| r.kind == MinimumKind::Everywhere) || set.spherical {
         return Vec::new();
     }

@@ -299,9 +299,15 @@ fn escape_removes_stalls_in_narrow_valleys() {
         ..ValidateOptions::default()
     };
     let r_off = validate_landscape(&land, &s.nb, gpd(&gp), &set, &meta, &off).expect("ok");
-    let r_on =
-        validate_landscape(&land, &s.nb, gpd(&gp), &set, &meta, &ValidateOptions::default())
-            .expect("ok");
+    let r_on = validate_landscape(
+        &land,
+        &s.nb,
+        gpd(&gp),
+        &set,
+        &meta,
+        &ValidateOptions::default(),
+    )
+    .expect("ok");
     assert!(r_off.incorrect_minima > 0, "{}", summary(&r_off));
     assert_eq!(r_on.incorrect_minima, 0, "{}", summary(&r_on));
     assert_eq!(r_on.minima_in_ball, 33);
@@ -344,7 +350,10 @@ fn cylinder_gives_two_circles() {
     let r = run(&s, &gp, &set, 4);
     let info = summary(&r);
     assert_eq!(r.minima.len(), 2, "{info}");
-    assert!(r.minima.iter().all(|m| m.kind == MinimumKind::Circle && m.correct));
+    assert!(r
+        .minima
+        .iter()
+        .all(|m| m.kind == MinimumKind::Circle && m.correct));
     assert!(r.missed_symmetries.is_empty());
     assert!(r.valid);
 
@@ -449,7 +458,7 @@ fn descent_is_deterministic_and_terminates_on_plateaus() {
     // Exact plateau with a small dip: every path ends in finitely many steps.
     let values: Vec<f64> = q
         .iter()
-        .map(|r| (r.angle() - 1.0).max(0.0).min(0.5))
+        .map(|r| (r.angle() - 1.0).clamp(0.0, 0.5))
         .collect();
     let a = Descent::run(&values, &nb);
     let b = Descent::run(&values, &nb);
@@ -471,7 +480,9 @@ fn descent_is_deterministic_and_terminates_on_plateaus() {
 #[test]
 fn landscape_helpers() {
     let q = super_fibonacci(100);
-    let l = Landscape::evaluate(q.clone(), |r: &[UnitQuaternion<f64>]| vec![1.0; r.len() - 1]);
+    let l = Landscape::evaluate(q.clone(), |r: &[UnitQuaternion<f64>]| {
+        vec![1.0; r.len() - 1]
+    });
     assert!(l.values[99].is_nan());
     assert!(Landscape::from_values(q.clone(), vec![0.0; 3]).is_err());
     let l = Landscape::from_values(q, (0..100).map(f64::from).collect()).expect("lengths");

@@ -18,6 +18,7 @@
 
 mod bop_symmetries;
 mod gp;
+mod nearest_grid;
 mod points;
 
 pub use bop_symmetries::{bop_symmetry_transforms, discrete_symmetry_isometry, nearest_rotation};

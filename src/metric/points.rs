@@ -6,6 +6,11 @@ use nalgebra::{Isometry3, Point3, UnitQuaternion};
 use rayon::prelude::*;
 
 use super::gp::{rotation_block, LANES};
+use super::nearest_grid::NearestGrid;
+
+/// Below this many point queries, [`adds_batch`] answers them with the k-d tree directly
+/// instead of building the candidate grid.
+const GRID_MIN_WORK: usize = 1 << 22;
 use crate::so3::geodesic_angle;
 use crate::so3::kdtree::KdTree;
 
@@ -285,10 +290,13 @@ pub fn add_batch(
 /// [`adds`] (BOP `adi` direction) of the identity ground truth against every estimate
 /// "rotation R about `center`": mean over x of min over y of ‖(x − c) − R·(y − c)‖.
 ///
-/// The k-d tree of the centred GT points is built **once**; each term is the nearest-point
-/// query of Rᵀ·(x − c) (an isometry, so the distance is unchanged). Queries go in tree order
-/// and start from the previous query's answer, which makes most of them a short descent.
-/// f32 internally (≈1e-7 relative error), f64 results, rayon over rotations.
+/// The search structure over the centred GT points is built **once**; each term is the
+/// nearest-point distance of Rᵀ·(x − c) (an isometry, so the distance is unchanged). For large
+/// batches that structure is a voxel grid of exact candidate lists over the ball ‖u‖ ≤ r_max
+/// (where all queries lie), so a query costs a cell lookup plus a short scan however far it is
+/// from the surface; small batches use a k-d tree queried in tree order from the previous
+/// answer. Both give the same f32 distances. f32 internally (≈1e-7 relative error), f64
+/// results, rayon over rotations, deterministic.
 ///
 /// # Examples
 ///
@@ -334,6 +342,15 @@ pub fn adds_batch(
     let tree = KdTree::new(entries);
     // Query points in the tree's (spatially coherent) order.
     let queries: Vec<[f32; 3]> = tree.points().to_vec();
+    let r_max = queries
+        .iter()
+        .map(|u| (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt())
+        .fold(0f32, f32::max);
+    // The candidate grid pays off once there are many rotations; both paths compute the same
+    // f32 squared distances, so they give identical results.
+    let g = NearestGrid::side_for(n);
+    let grid = (rotations.len().saturating_mul(n) >= GRID_MIN_WORK.max(g * g * g * 8))
+        .then(|| NearestGrid::new(&queries, r_max, g));
     rotations
         .par_iter()
         .with_min_len(4)
@@ -354,8 +371,14 @@ pub fn adds_batch(
                     rt[1][0] * u[0] + rt[1][1] * u[1] + rt[1][2] * u[2],
                     rt[2][0] * u[0] + rt[2][1] * u[1] + rt[2][2] * u[2],
                 ];
-                let (d2, pos) = tree.nearest_one_from(&q, hint);
-                hint = pos;
+                let d2 = match &grid {
+                    Some(grid) => grid.nearest_d2(&q),
+                    None => {
+                        let (d2, pos) = tree.nearest_one_from(&q, hint);
+                        hint = pos;
+                        d2
+                    }
+                };
                 sum += (d2.max(0.0) as f64).sqrt();
             }
             sum / n as f64

@@ -16,9 +16,9 @@
 
 mod colormap;
 mod sweep;
-mod validation;
 #[cfg(test)]
 mod tests;
+mod validation;
 
 pub use colormap::viridis;
 pub use sweep::{plot_sweep, plot_sweep_labeled};

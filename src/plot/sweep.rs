@@ -47,8 +47,14 @@ pub fn plot_sweep_labeled(
     let (lo, hi) = curves
         .iter()
         .flat_map(|(_, c)| c.iter().filter(finite))
-        .fold((0.0f64, f64::NEG_INFINITY), |(a, b), p| (a.min(p.1), b.max(p.1)));
-    let hi = if hi.is_finite() && hi > lo { hi } else { lo + 1.0 };
+        .fold((0.0f64, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.1), b.max(p.1))
+        });
+    let hi = if hi.is_finite() && hi > lo {
+        hi
+    } else {
+        lo + 1.0
+    };
     let pad = 0.06 * (hi - lo);
     render_png(path, SIZE, |root| {
         root.fill(&WHITE)?;
@@ -57,7 +63,10 @@ pub fn plot_sweep_labeled(
             .margin(20)
             .x_label_area_size(60)
             .y_label_area_size(90)
-            .build_cartesian_2d(0f64..360f64, (lo - if lo < 0.0 { pad } else { 0.0 })..(hi + pad))?;
+            .build_cartesian_2d(
+                0f64..360f64,
+                (lo - if lo < 0.0 { pad } else { 0.0 })..(hi + pad),
+            )?;
         chart
             .configure_mesh()
             .x_desc(x_label)

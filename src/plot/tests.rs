@@ -96,8 +96,17 @@ fn validation_png_is_written() {
         continuous_axis: None,
         spherical: false,
     };
-    let report = validate(&samples, &nb, gpd(&gp), &set, "square pyramid", 2, "AGPD", 8.0)
-        .expect("validate");
+    let report = validate(
+        &samples,
+        &nb,
+        gpd(&gp),
+        &set,
+        "square pyramid",
+        2,
+        "AGPD",
+        8.0,
+    )
+    .expect("validate");
     assert!(report.incorrect_minima > 0, "AGPD keeps the flip minimum");
     let land = Landscape::evaluate(samples, gpd(&gp));
     let path = dir.path().join("sub").join("validation.png");
@@ -150,8 +159,17 @@ fn validation_png_handles_circles_and_everywhere() {
     };
     let mut sset = SymmetrySet::trivial(Point3::origin());
     sset.spherical = true;
-    let report =
-        validate(&samples, &nb, gpd(&sphere), &sset, "sphere", 3, "AGPD", 11.0).expect("ok");
+    let report = validate(
+        &samples,
+        &nb,
+        gpd(&sphere),
+        &sset,
+        "sphere",
+        3,
+        "AGPD",
+        11.0,
+    )
+    .expect("ok");
     let land = Landscape::evaluate(samples, gpd(&sphere));
     let path = dir.path().join("sphere.png");
     plot_validation_report(&path, &sphere, &land, &report, &sset).expect("plot");
@@ -169,7 +187,12 @@ fn sweep_png_is_written() {
         ("MGPD".to_string(), sweep(&axis, 360, gpd(&mgpd))),
     ];
     let path = dir.path().join("sweep.png");
-    plot_sweep(&path, &curves, "square pyramid: distance vs rotation about x").expect("plot");
+    plot_sweep(
+        &path,
+        &curves,
+        "square pyramid: distance vs rotation about x",
+    )
+    .expect("plot");
     let len = check_png(&path, (1200, 700));
     assert!(len > 20_000, "non-trivial PNG: {len} bytes");
     if let Some(k) = std::env::var_os("GPSYM_PLOT_DIR") {
@@ -182,7 +205,8 @@ fn sweep_png_is_written() {
 
 #[test]
 fn viridis_is_dark_to_bright() {
-    let lum = |c: plotters::style::RGBColor| 0.3 * c.0 as f64 + 0.59 * c.1 as f64 + 0.11 * c.2 as f64;
+    let lum =
+        |c: plotters::style::RGBColor| 0.3 * c.0 as f64 + 0.59 * c.1 as f64 + 0.11 * c.2 as f64;
     let mut last = -1.0;
     for i in 0..=20 {
         let l = lum(viridis(i as f64 / 20.0));

@@ -176,19 +176,9 @@ fn pv(v: &Vector3<f64>) -> (f64, f64, f64) {
 type Ball3d = Cartesian3d<RangedCoordf64, RangedCoordf64, RangedCoordf64>;
 
 /// The ball view shared by panels (b) and (c).
-type BallChart<'a, 'b> = ChartContext<
-    'a,
-    BitMapBackend<'b>,
-    Ball3d,
->;
+type BallChart<'a, 'b> = ChartContext<'a, BitMapBackend<'b>, Ball3d>;
 
-fn set_view<DB: DrawingBackend>(
-    chart: &mut ChartContext<
-        '_,
-        DB,
-        Ball3d,
-    >,
-) {
+fn set_view<DB: DrawingBackend>(chart: &mut ChartContext<'_, DB, Ball3d>) {
     chart.with_projection(|mut p| {
         p.pitch = 0.45;
         p.yaw = 0.65;
@@ -275,7 +265,10 @@ fn draw_ball_outline(chart: &mut BallChart<'_, '_>) -> DrawResult {
     Ok(())
 }
 
-fn draw_gp_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, groups: &[Vec<Point3<f64>>]) -> DrawResult {
+fn draw_gp_panel(
+    area: &DrawingArea<BitMapBackend<'_>, Shift>,
+    groups: &[Vec<Point3<f64>>],
+) -> DrawResult {
     let all: Vec<&Point3<f64>> = groups.iter().flatten().collect();
     let centre = groups
         .first()
@@ -292,7 +285,11 @@ fn draw_gp_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, groups: &[Vec<Poi
     let mut chart = ChartBuilder::on(area)
         .caption("(a) grouped primitives (model frame)", (FONT, 20))
         .margin(12)
-        .build_cartesian_3d(cx - half..cx + half, cy - half..cy + half, cz - half..cz + half)?;
+        .build_cartesian_3d(
+            cx - half..cx + half,
+            cy - half..cy + half,
+            cz - half..cz + half,
+        )?;
     set_view(&mut chart);
     chart
         .configure_axes()
@@ -319,12 +316,17 @@ fn draw_gp_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, groups: &[Vec<Poi
         let label = if gi == 0 && g.len() == 1 {
             "g0: centroid".to_string()
         } else {
-            format!("g{gi}: {} point{}", g.len(), if g.len() == 1 { "" } else { "s" })
+            format!(
+                "g{gi}: {} point{}",
+                g.len(),
+                if g.len() == 1 { "" } else { "s" }
+            )
         };
         chart
-            .draw_series(g.iter().map(move |p| {
-                Circle::new(p3(p.x, p.y, p.z), 7, colour.filled())
-            }))?
+            .draw_series(
+                g.iter()
+                    .map(move |p| Circle::new(p3(p.x, p.y, p.z), 7, colour.filled())),
+            )?
             .label(label)
             .legend(move |(x, y)| Circle::new((x, y), 6, colour.filled()));
     }
@@ -338,7 +340,10 @@ fn draw_gp_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, groups: &[Vec<Poi
     Ok(())
 }
 
-fn draw_landscape_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, plot: &ValidationPlot<'_>) -> DrawResult {
+fn draw_landscape_panel(
+    area: &DrawingArea<BitMapBackend<'_>, Shift>,
+    plot: &ValidationPlot<'_>,
+) -> DrawResult {
     let (w, _) = area.dim_in_pixel();
     let (main, bar) = area.split_horizontally(w.saturating_sub(90));
     let caption = format!("(b) {} landscape at rotation vectors", plot.metric);
@@ -351,7 +356,9 @@ fn draw_landscape_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, plot: &Val
     let (lo, hi) = idx
         .iter()
         .filter_map(|&i| finite(plot.values[i]))
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
     let span = if hi > lo { hi - lo } else { 1.0 };
     // High values first, so the dark valleys are drawn on top.
     idx.sort_by(|&a, &b| plot.values[b].total_cmp(&plot.values[a]).then(a.cmp(&b)));
@@ -371,9 +378,15 @@ fn draw_landscape_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, plot: &Val
         let t = s as f64 / (steps - 1) as f64;
         let y_hi = bottom - ((bottom - top) as f64 * (s + 1) as f64 / steps as f64) as i32;
         let y_lo = bottom - ((bottom - top) as f64 * s as f64 / steps as f64) as i32;
-        bar.draw(&Rectangle::new([(x0, y_hi), (x1, y_lo)], viridis(t).filled()))?;
+        bar.draw(&Rectangle::new(
+            [(x0, y_hi), (x1, y_lo)],
+            viridis(t).filled(),
+        ))?;
     }
-    bar.draw(&Rectangle::new([(x0, top), (x1, bottom)], BLACK.stroke_width(1)))?;
+    bar.draw(&Rectangle::new(
+        [(x0, top), (x1, bottom)],
+        BLACK.stroke_width(1),
+    ))?;
     let style = TextStyle::from((FONT, 14).into_font()).color(&BLACK);
     let (lo_s, hi_s) = if lo.is_finite() {
         (format!("{lo:.3}"), format!("{hi:.3}"))
@@ -386,7 +399,10 @@ fn draw_landscape_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, plot: &Val
     Ok(())
 }
 
-fn draw_minima_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, plot: &ValidationPlot<'_>) -> DrawResult {
+fn draw_minima_panel(
+    area: &DrawingArea<BitMapBackend<'_>, Shift>,
+    plot: &ValidationPlot<'_>,
+) -> DrawResult {
     let correct = plot.minima.iter().filter(|m| m.correct).count();
     let caption = format!(
         "(c) minima: {correct} correct, {} incorrect",
@@ -413,7 +429,10 @@ fn draw_minima_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, plot: &Valida
             }
             MinimumKind::Circle => {
                 let axis = m.circle_axis.map(Vector3::from);
-                let base = m.circle_base_rad.map(Vector3::from).unwrap_or_else(Vector3::zeros);
+                let base = m
+                    .circle_base_rad
+                    .map(Vector3::from)
+                    .unwrap_or_else(Vector3::zeros);
                 if let Some(e) = axis.and_then(|a| Unit::try_new(a, 1e-12)) {
                     let g = UnitQuaternion::from_scaled_axis(base);
                     for i in 0..72 {
@@ -429,15 +448,19 @@ fn draw_minima_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, plot: &Valida
         }
     }
     chart
-        .draw_series(points_ok.iter().map(|v| {
-            Circle::new(pv(v), dot, CORRECT.filled())
-        }))?
+        .draw_series(
+            points_ok
+                .iter()
+                .map(|v| Circle::new(pv(v), dot, CORRECT.filled())),
+        )?
         .label("correct minimum")
         .legend(|(x, y)| Circle::new((x, y), 7, CORRECT.filled()));
     chart
-        .draw_series(points_bad.iter().map(|v| {
-            Circle::new(pv(v), dot + 1, INCORRECT.filled())
-        }))?
+        .draw_series(
+            points_bad
+                .iter()
+                .map(|v| Circle::new(pv(v), dot + 1, INCORRECT.filled())),
+        )?
         .label("incorrect minimum")
         .legend(|(x, y)| Circle::new((x, y), 7, INCORRECT.filled()));
     chart

@@ -442,41 +442,33 @@ impl Ctx<'_> {
     /// power of the generator must pass).
     fn decide_order(&self, line: AxisLine) -> Option<Detection> {
         let max = self.opts.max_order;
-        if line.offset.norm() > self.opts.criteria.max_axis_offset {
-            return None;
-        }
-        let passing: Vec<u32> = (2..=max).filter(|&n| self.passes(&Self::rot(&line, TAU / n as f64), &line.offset)).collect();
-        let may_be_continuous = self.test.slip_share(&line.dir, &line.offset, self.opts.criteria.slip_angle_deg.to_radians()).is_some_and(|s| s <= self.opts.criteria.max_slip_share);
-        if std::env::var("GPSYM_DEBUG").is_ok() {
-            eprintln!("decide {:?} off {:?} passing {:?} stats2 {:?}", line.dir.as_ref(), line.offset, passing, self.stats(&Self::rot(&line, PI), &line.offset));
-        }
-        if passing.is_empty() && !may_be_continuous {
-            return None;
-        }
-        let generic = [137.507_764f64.to_radians(), 1.0, TAU / (2 * max + 1) as f64, 0.3];
-        let residual_at = |a: f64| self.stats(&Self::rot(&line, a), &line.offset).mean;
         let crit = &self.opts.criteria;
+        if line.offset.norm() > crit.max_axis_offset {
+            return None;
+        }
+        let residual_at = |a: f64| self.stats(&Self::rot(&line, a), &line.offset).mean;
+        // Continuous first: a surface of revolution (slippage) that also lands on itself at
+        // generic angles. Point clouds have no normals: every generic angle must pass the strict test.
+        let generic = [137.507_764f64.to_radians(), 1.0, TAU / (2 * max + 1) as f64, 0.3];
         let continuous = match self.test.slip_share(&line.dir, &line.offset, crit.slip_angle_deg.to_radians()) {
             Some(slip) => {
                 slip <= crit.max_slip_share
                     && generic.iter().all(|&a| crit.passes_continuous(&self.stats(&Self::rot(&line, a), &line.offset), self.test.noise_floor))
             }
-            // Point clouds: no normals, so every generic angle must pass the strict test.
             None => generic.iter().all(|&a| self.passes(&Self::rot(&line, a), &line.offset)),
         };
-        if std::env::var("GPSYM_DEBUG").is_ok() {
-            for a in generic {
-                eprintln!("  generic {:.1}deg {:?} slip {:?}", a.to_degrees(), self.stats(&Self::rot(&line, a), &line.offset), self.test.slip_share(&line.dir, &line.offset, crit.slip_angle_deg.to_radians()));
-            }
-        }
         if continuous {
             return Some(Detection { line, order: None, residual: residual_at(generic[0]) });
+        }
+        let passing: Vec<u32> = (2..=max).filter(|&n| self.passes(&Self::rot(&line, TAU / n as f64), &line.offset)).collect();
+        if std::env::var("GPSYM_DEBUG").is_ok() {
+            eprintln!("decide {:?} off {:?} passing {:?}", line.dir.as_ref(), line.offset, passing);
         }
         // Largest passing order whose every power passes (a group); else the next one down.
         for &n in passing.iter().rev() {
             let powers_ok = (2..=n / 2).all(|k| {
-                let a = TAU * k as f64 / n as f64;
-                gcd(k, n) != 1 && passing.contains(&(n / gcd(k, n))) || self.passes(&Self::rot(&line, a), &line.offset)
+                let g = gcd(k, n);
+                (g != 1 && passing.contains(&(n / g))) || self.passes(&Self::rot(&line, TAU * k as f64 / n as f64), &line.offset)
             });
             if powers_ok {
                 return Some(Detection { line, order: Some(n), residual: residual_at(TAU / n as f64) });
