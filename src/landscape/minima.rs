@@ -66,9 +66,10 @@ pub struct Minimum {
     pub value: f64,
     /// The lowest terminal sample of the cluster.
     pub sample: u32,
-    /// All terminal samples merged into this minimum, by increasing index.
+    /// The terminal samples merged into this minimum (after the escape stage: samples that
+    /// are the lowest within the escape radius), by increasing index.
     pub terminals: Vec<u32>,
-    /// Number of samples whose descent ends in one of `terminals`.
+    /// Number of samples whose descent (escape included) ends in one of `terminals`.
     pub basin_samples: usize,
     /// Whether local refinement ran on it.
     pub refined: bool,

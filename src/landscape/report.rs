@@ -93,7 +93,9 @@ pub struct ValidateReport {
     /// Wall-clock times of the stages, milliseconds.
     pub timings_ms: BTreeMap<String, f64>,
     /// Point minima counted in the rotation-vector ball as the paper does: a rotation by π
-    /// counts twice (±v on the boundary). The cube's valid landscape gives 33 (24 rotations).
+    /// counts twice (±v on the boundary; "by π" = within 1° of 180° for a refined minimum,
+    /// within the covering radius for an unrefined one). The cube's valid landscape gives 33
+    /// (24 rotations).
     pub minima_in_ball: usize,
     /// The correctness tolerance, degrees: max(2 × covering radius, 3°) unless overridden.
     pub tolerance_deg: f64,
@@ -457,9 +459,18 @@ pub fn validate_landscape(
         .iter()
         .filter(|r| r.kind == MinimumKind::Point)
         .collect();
+    // A half-turn sits at ±v on the ball's boundary. Refined minima of half-turns land within
+    // hundredths of a degree of 180°; unrefined ones within a covering radius.
     let minima_in_ball = points
         .iter()
-        .map(|r| if r.angle_deg >= 180.0 - tol_deg { 2 } else { 1 })
+        .map(|r| {
+            let slack = if r.refined { 1.0 } else { cov_deg };
+            if r.angle_deg >= 180.0 - slack {
+                2
+            } else {
+                1
+            }
+        })
         .sum();
     timings.insert("total".to_string(), ms(t_total));
     Ok(ValidateReport {

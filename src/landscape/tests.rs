@@ -525,3 +525,49 @@ fn cube_many_sizes() {
         }
     }
 }
+
+/// Robustness sweep of the other categories (slow: `cargo test --release --lib other_sizes --
+/// --ignored --nocapture`).
+#[test]
+#[ignore]
+fn other_sizes() {
+    let cyl = GroupedPrimitives {
+        metric: GpMetric::Agpd,
+        groups: vec![
+            vec![origin()],
+            vec![Point3::new(0.0, 0.0, 1.0), Point3::new(0.0, 0.0, -1.0)],
+        ],
+    };
+    let mut cyl_set = set_of(vec![UnitQuaternion::identity(), rot(Vector3::x(), 180.0)]);
+    cyl_set.continuous_axis = Some(Vector3::z_axis());
+    let pyr = pyramid_gp(GpMetric::Mgpd, 4);
+    let pyr_set = set_of(close(&[rot(Vector3::z(), 90.0)]));
+    let asym = GroupedPrimitives {
+        metric: GpMetric::Agpd,
+        groups: vec![
+            vec![origin()],
+            vec![Point3::new(1.0, 0.0, 0.0)],
+            vec![Point3::new(0.0, 1.0, 0.0)],
+            vec![Point3::new(0.0, 0.0, 1.0)],
+        ],
+    };
+    for n in [4096usize, 30_000, 300_000, 1_000_000] {
+        let s = setup(n);
+        for (name, gp, set) in [
+            ("cylinder", &cyl, &cyl_set),
+            ("pyramid4 MGPD", &pyr, &pyr_set),
+            ("asym", &asym, &SymmetrySet::trivial(origin())),
+        ] {
+            let r = run(&s, gp, set, 0);
+            println!(
+                "n {n} {name}: records {} points {} ball {} incorrect {} missed {} minima_ms {:.1}",
+                r.minima.len(),
+                r.point_minima,
+                r.minima_in_ball,
+                r.incorrect_minima,
+                r.missed_symmetries.len(),
+                r.timings_ms.get("minima").copied().unwrap_or(0.0)
+            );
+        }
+    }
+}

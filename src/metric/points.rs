@@ -351,6 +351,7 @@ pub fn adds_batch(
     let g = NearestGrid::side_for(n);
     let grid = (rotations.len().saturating_mul(n) >= GRID_MIN_WORK.max(g * g * g * 8))
         .then(|| NearestGrid::new(&queries, r_max, g));
+    if let Some(gr) = &grid { if std::env::var("GPS_G").is_ok() { eprintln!("grid g {g} mean list {}", gr.mean_list_len()); } }
     rotations
         .par_iter()
         .with_min_len(4)

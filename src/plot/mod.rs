@@ -56,7 +56,9 @@ where
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "plot".to_string());
     // The extension must stay .png: the bitmap encoder picks the format from it.
-    let tmp = dir.join(format!(".{stem}.tmp-{}.png", std::process::id()));
+    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let serial = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let tmp = dir.join(format!(".{stem}.tmp-{}-{serial}.png", std::process::id()));
     let drawn = {
         let root = BitMapBackend::new(&tmp, size).into_drawing_area();
         draw(&root).and_then(|_| root.present().map_err(|e| e.into()))

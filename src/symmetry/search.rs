@@ -57,18 +57,29 @@ impl Default for SymmetryCriteria {
 }
 
 impl SymmetryCriteria {
-    /// True when `s` (with noise floor `floor`) is a symmetry.
-    pub fn passes(&self, s: &TestStats, floor: f64) -> bool {
-        s.median <= (self.max_median_over_floor * floor).max(self.min_median)
-            && (s.within_4pct - s.within_1pct) <= self.max_moderate_share
-            && s.within_4pct >= self.min_within_4pct
+    /// True when `s` (with noise floor `floor`) is a symmetry. `abs_floor` is the absolute
+    /// tolerance floor in units of the diameter: the moderate band starts at max(1 % d, floor)
+    /// and the median may always reach half of it, so finely scanned small objects are not
+    /// held to a tolerance below what their surface carries.
+    pub fn passes(&self, s: &TestStats, floor: f64, abs_floor: f64) -> bool {
+        // The floor widens the inner band only: the share of strong outliers beyond 4 % of d
+        // stays bounded for every object size.
+        let lo = abs_floor.max(0.01);
+        let hi = 0.04f64.max(lo);
+        let inner = s.within(lo);
+        let outer = s.within(hi);
+        s.median <= (self.max_median_over_floor * floor).max(self.min_median).max(0.5 * abs_floor)
+            && (outer - inner) <= self.max_moderate_share
+            && outer >= self.min_within_4pct
     }
 
     /// The looser distance test applied at generic angles once the slippage test has shown the
     /// surface to be one of revolution (small systematic deviations of a nearly round body are
     /// accepted; features are still bounded by `min_within_4pct`).
-    pub fn passes_continuous(&self, s: &TestStats, floor: f64) -> bool {
-        s.median <= (self.continuous_max_median_over_floor * floor).max(self.min_median) && s.within_4pct >= self.continuous_min_within_4pct
+    pub fn passes_continuous(&self, s: &TestStats, floor: f64, abs_floor: f64) -> bool {
+        let hi = 0.04f64.max(abs_floor);
+        s.median <= (self.continuous_max_median_over_floor * floor).max(self.min_median).max(0.5 * abs_floor)
+            && s.within(hi) >= self.continuous_min_within_4pct
     }
 }
 
@@ -88,6 +99,10 @@ pub struct AnalysisOptions {
     pub seed: u64,
     /// The symmetry decision.
     pub criteria: SymmetryCriteria,
+    /// Absolute tolerance floor, millimetres.
+    pub abs_floor_mm: f64,
+    /// Millimetres per mesh unit; `None` = guessed from the diameter (above 5 units: mm, else m).
+    pub mm_per_unit: Option<f64>,
 }
 
 impl Default for AnalysisOptions {
@@ -99,6 +114,8 @@ impl Default for AnalysisOptions {
             n_probe: 4000,
             seed: 7,
             criteria: SymmetryCriteria::default(),
+            abs_floor_mm: 1.5,
+            mm_per_unit: None,
         }
     }
 }
@@ -164,7 +181,9 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
     if debug {
         eprintln!("timing: test built {:?}", t0.elapsed());
     }
-    let ctx = Ctx { test: &test, opts };
+    let mm_per_unit = opts.mm_per_unit.unwrap_or(if diameter > 5.0 { 1.0 } else { 1000.0 });
+    let abs_floor = opts.abs_floor_mm / (diameter * mm_per_unit);
+    let ctx = Ctx { test: &test, opts, abs_floor };
 
     // Spherical: generic rotations about generic axes all pass.
     let generic: Vec<UnitQuaternion<f64>> = [(0.3, 0.5, 0.8, 1.1), (-0.7, 0.2, 0.4, 2.3), (0.1, -0.9, 0.3, 0.7)]
@@ -211,6 +230,8 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
 struct Ctx<'a> {
     test: &'a SymmetryTest,
     opts: &'a AnalysisOptions,
+    /// Absolute tolerance floor in units of the diameter.
+    abs_floor: f64,
 }
 
 const SCREEN_PROBES: usize = 256;
@@ -234,7 +255,7 @@ impl Ctx<'_> {
         if self.test.truncated_mean(r, offset, 400, REFINE_CAP, 2.0 * REFINED_MAX) > 1.5 * REFINED_MAX {
             return false;
         }
-        self.opts.criteria.passes(&self.stats(r, offset), self.test.noise_floor)
+        self.opts.criteria.passes(&self.stats(r, offset), self.test.noise_floor, self.abs_floor)
     }
 
     fn rot(line: &AxisLine, angle: f64) -> UnitQuaternion<f64> {
@@ -453,7 +474,7 @@ impl Ctx<'_> {
         let continuous = match self.test.slip_share(&line.dir, &line.offset, crit.slip_angle_deg.to_radians()) {
             Some(slip) => {
                 slip <= crit.max_slip_share
-                    && generic.iter().all(|&a| crit.passes_continuous(&self.stats(&Self::rot(&line, a), &line.offset), self.test.noise_floor))
+                    && generic.iter().all(|&a| crit.passes_continuous(&self.stats(&Self::rot(&line, a), &line.offset), self.test.noise_floor, self.abs_floor))
             }
             None => generic.iter().all(|&a| self.passes(&Self::rot(&line, a), &line.offset)),
         };

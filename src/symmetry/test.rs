@@ -54,6 +54,19 @@ pub struct TestStats {
     pub within_2pct: f64,
     /// Share of probe points within 4 % of the diameter.
     pub within_4pct: f64,
+    /// All distances, sorted (for thresholds other than the ones above).
+    #[serde(skip)]
+    pub sorted: Vec<f64>,
+}
+
+impl TestStats {
+    /// Share of probe points within `t` (units of the diameter).
+    pub fn within(&self, t: f64) -> f64 {
+        if self.sorted.is_empty() {
+            return 0.0;
+        }
+        self.sorted.partition_point(|&x| x <= t) as f64 / self.sorted.len() as f64
+    }
 }
 
 /// Distances are capped here (units of d): beyond it a point is simply "off the surface", and a
@@ -245,6 +258,7 @@ pub fn stats_of(d: &mut [f64]) -> TestStats {
         within_1pct: within(0.01),
         within_2pct: within(0.02),
         within_4pct: within(0.04),
+        sorted: d.to_vec(),
     }
 }
 
