@@ -60,9 +60,10 @@ fn metrics(c: &mut Criterion) {
 
     let syms = bop_symmetry_transforms(&[], &[(Vector3::z(), Vector3::zeros())], 0.01);
     let rot4 = super_fibonacci(10_000);
-    g.bench_function("mssd_batch 10^4 rotations x 1000 points x 315 symmetries", |b| {
-        b.iter(|| mssd_batch(black_box(&points), &syms, &origin, black_box(&rot4)))
-    });
+    g.bench_function(
+        "mssd_batch 10^4 rotations x 1000 points x 315 symmetries",
+        |b| b.iter(|| mssd_batch(black_box(&points), &syms, &origin, black_box(&rot4))),
+    );
     g.finish();
 
     let gt = Isometry3::new(Vector3::new(0.0, 0.0, 500.0), Vector3::new(0.1, 0.2, 0.3));

@@ -34,8 +34,13 @@ pub struct MinimaOptions {
     pub max_rounds: usize,
     /// Only the `max_refined` lowest minima are refined (the rest keep their sample rotation).
     pub max_refined: usize,
-    /// Seed of the per-round random orientation of the search directions.
+    /// Seed of the per-round random orientation of the search directions (and of
+    /// [`confirm_minima`]).
     pub seed: u64,
+    /// Random candidates per round of [`confirm_minima`] (default 256).
+    pub confirm_candidates: usize,
+    /// At most this many rounds of [`confirm_minima`] (default 400).
+    pub confirm_rounds: usize,
 }
 
 impl MinimaOptions {
@@ -53,6 +58,8 @@ impl MinimaOptions {
             max_rounds: 100,
             max_refined: 2000,
             seed: 0x6770_7379_6d00_0001,
+            confirm_candidates: 256,
+            confirm_rounds: 400,
         }
     }
 }
@@ -73,6 +80,8 @@ pub struct Minimum {
     pub basin_samples: usize,
     /// Whether local refinement ran on it.
     pub refined: bool,
+    /// Whether the randomised confirmation search ([`confirm_minima`]) ran on it.
+    pub confirmed: bool,
 }
 
 /// Union–find with union by smaller root index (deterministic labels).
@@ -255,6 +264,7 @@ pub fn find_minima(
                 terminals: members,
                 basin_samples,
                 refined: false,
+                confirmed: false,
             }
         })
         .collect();
@@ -273,7 +283,7 @@ fn sort_minima(minima: &mut [Minimum]) {
 
 /// Merges minima whose rotations are within `radius_rad` (single linkage); the merged minimum
 /// keeps the lowest member's rotation and value.
-fn merge_close(minima: Vec<Minimum>, radius_rad: f64) -> Vec<Minimum> {
+pub(crate) fn merge_close(minima: Vec<Minimum>, radius_rad: f64) -> Vec<Minimum> {
     let pts: Vec<[f64; 4]> = minima.iter().map(|m| canon(&m.rotation)).collect();
     let mut dsu = Dsu::new(minima.len());
     close_pairs(&pts, radius_rad, |a, b| dsu.union(a as u32, b as u32));
@@ -287,6 +297,7 @@ fn merge_close(minima: Vec<Minimum>, radius_rad: f64) -> Vec<Minimum> {
                 let target = &mut out[s];
                 target.terminals.extend_from_slice(&m.terminals);
                 target.basin_samples += m.basin_samples;
+                target.confirmed |= m.confirmed;
             }
             None => {
                 slot.insert(root, out.len());
@@ -407,6 +418,82 @@ pub fn refine_minima(
     }
     for m in minima.iter_mut() {
         m.refined = true;
+    }
+}
+
+/// Randomised local search that confirms (or dissolves) suspicious minima in place.
+///
+/// The pattern search of [`refine_minima`] can stall where a non-smooth distance descends
+/// only along a very narrow cone of directions (the valley floors and the flat-bottomed
+/// saddles of A(M)GPD at half-turns). Each round, every active minimum q draws
+/// `opts.confirm_candidates` rotations exp(ρ·d)·q (d uniform on S², ρ uniform in [0, r]), all
+/// minima's candidates in one call of `distance`; q moves to the best one if it is strictly
+/// lower and r grows ×1.5 (at most 4 × the start), otherwise r halves. The start radius is
+/// `opts.escape_radius_rad` (or the refinement's first step when that is 0); a minimum is done
+/// when r < `opts.min_step_rad`, after at most `opts.confirm_rounds` rounds. A true local
+/// minimum costs about 10 rounds; a stall walks down to a lower point. Deterministic for a
+/// given seed.
+pub fn confirm_minima(
+    minima: &mut [Minimum],
+    distance: impl Fn(&[UnitQuaternion<f64>]) -> Vec<f64>,
+    opts: &MinimaOptions,
+) {
+    if minima.is_empty() || opts.confirm_candidates == 0 {
+        return;
+    }
+    let r0 = [opts.escape_radius_rad, opts.initial_step_rad, 0.05]
+        .into_iter()
+        .find(|r| r.is_finite() && *r > 0.0)
+        .unwrap_or(0.05);
+    let mut rng = Pcg64::seed_from_u64(opts.seed ^ 0xC0F1_u64);
+    let mut radius = vec![r0; minima.len()];
+    let m_per = opts.confirm_candidates;
+    let mut cands: Vec<UnitQuaternion<f64>> = Vec::new();
+    let mut owners: Vec<usize> = Vec::new();
+    for _ in 0..opts.confirm_rounds {
+        cands.clear();
+        owners.clear();
+        for (m, (min, &r)) in minima.iter().zip(&radius).enumerate() {
+            if r < opts.min_step_rad {
+                continue;
+            }
+            for _ in 0..m_per {
+                let z: f64 = 2.0 * rng.random::<f64>() - 1.0;
+                let phi: f64 = rng.random::<f64>() * std::f64::consts::TAU;
+                let s = (1.0 - z * z).max(0.0).sqrt();
+                let d = Vector3::new(s * phi.cos(), s * phi.sin(), z);
+                let rho = r * rng.random::<f64>();
+                cands.push(UnitQuaternion::from_scaled_axis(d * rho) * min.rotation);
+                owners.push(m);
+            }
+        }
+        if cands.is_empty() {
+            break;
+        }
+        let vals = distance(&cands);
+        let mut best: Vec<Option<(f64, usize)>> = vec![None; minima.len()];
+        for (c, &m) in owners.iter().enumerate() {
+            let v = vals.get(c).copied().unwrap_or(f64::INFINITY);
+            if !v.is_nan() && best[m].is_none_or(|(bv, _)| v < bv) {
+                best[m] = Some((v, c));
+            }
+        }
+        for (m, b) in best.iter().enumerate() {
+            if radius[m] < opts.min_step_rad {
+                continue;
+            }
+            match *b {
+                Some((v, c)) if v < minima[m].value => {
+                    minima[m].value = v;
+                    minima[m].rotation = cands[c];
+                    radius[m] = (radius[m] * 1.5).min(4.0 * r0);
+                }
+                _ => radius[m] *= 0.5,
+            }
+        }
+    }
+    for m in minima.iter_mut() {
+        m.confirmed = true;
     }
 }
 

@@ -13,7 +13,9 @@
 //!   [`Landscape::from_values`];
 //! - [`Descent::run`]: the paper's greedy descent (rayon, deterministic), terminal samples and
 //!   basins;
-//! - [`find_minima`] with [`MinimaOptions`]: cluster terminal samples, refine them locally;
+//! - [`find_minima`] with [`MinimaOptions`]: let stalled terminals escape, cluster, refine
+//!   locally ([`refine_minima`]); [`confirm_minima`]: a randomised local search that
+//!   confirms suspicious minima before they are reported as incorrect;
 //! - [`validate`] / [`validate_landscape`] with [`ValidateOptions`]: the whole pipeline,
 //!   returning a [`ValidateReport`] (serde) of [`MinimumRecord`]s and [`MissedSymmetry`]s;
 //! - [`sweep`]: the distance along a one-parameter rotation about an axis (paper Fig. 1).

@@ -7,7 +7,7 @@ use nalgebra::{Unit, UnitQuaternion, Vector3};
 use serde::Serialize;
 
 use super::descent::Descent;
-use super::minima::{find_minima, MinimaOptions, Minimum};
+use super::minima::{confirm_minima, find_minima, merge_close, MinimaOptions, Minimum};
 use super::Landscape;
 use crate::so3::{geodesic_angle, rotation_vector, Neighbours};
 use crate::symmetry::SymmetrySet;
@@ -55,6 +55,9 @@ pub struct MinimumRecord {
     pub basin_samples: usize,
     /// Whether it was refined on the continuous distance.
     pub refined: bool,
+    /// Whether the randomised confirmation search ran on it (minima first found off the
+    /// symmetry set; see [`confirm_minima`](super::confirm_minima)).
+    pub confirmed: bool,
 }
 
 /// An element of the symmetry set that no minimum reaches within tolerance.
@@ -147,6 +150,11 @@ pub struct ValidateOptions {
     pub min_step_deg: f64,
     /// Refine at most this many minima (default 2000).
     pub max_refined: usize,
+    /// Run the randomised confirmation search on minima off the symmetry set before
+    /// reporting them as incorrect (default true).
+    pub confirm: bool,
+    /// Confirm at most this many (the lowest) suspicious minima (default 200).
+    pub max_confirmed: usize,
     /// A minimum's value is "equal to the global minimum" within this fraction of the value
     /// range (default 0.01) when forming circle and everywhere records.
     pub value_tol_rel: f64,
@@ -167,6 +175,8 @@ impl Default for ValidateOptions {
             refine: true,
             min_step_deg: 0.05,
             max_refined: 2000,
+            confirm: true,
+            max_confirmed: 200,
             value_tol_rel: 0.01,
             escape_factor: 3.0,
             circle_points: 360,
@@ -260,12 +270,14 @@ fn point_record(m: &Minimum, set: &SymmetrySet, tol: f64) -> MinimumRecord {
         terminal_samples: m.terminals.len(),
         basin_samples: m.basin_samples,
         refined: m.refined,
+        confirmed: m.confirmed,
     }
 }
 
-/// Validates a precomputed landscape: greedy descent over `neighbours`, clustering and
-/// refinement ([`find_minima`], refinement calls `distance` on small batches), continuum
-/// detection and classification against `set`.
+/// Validates a precomputed landscape: greedy descent over `neighbours`, escape, clustering and
+/// refinement ([`find_minima`]; refinement calls `distance` on small batches), confirmation of
+/// the minima off the set ([`confirm_minima`]), continuum detection and classification
+/// against `set`.
 ///
 /// - **Flat landscape** (value range ≤ 1e-12 + 1e-9·max|value|): one "everywhere" record,
 ///   correct iff the set is spherical.
@@ -341,6 +353,7 @@ pub fn validate_landscape(
             terminal_samples: n,
             basin_samples: n,
             refined: false,
+            confirmed: false,
         });
         terminal_samples = n;
         timings.insert("classify".to_string(), ms(t));
@@ -357,8 +370,26 @@ pub fn validate_landscape(
         mopts.refine = opts.refine;
         mopts.min_step_rad = opts.min_step_deg.to_radians();
         mopts.max_refined = opts.max_refined;
-        let minima = find_minima(landscape, &descent, neighbours, &distance, &mopts);
+        let mut minima = find_minima(landscape, &descent, neighbours, &distance, &mopts);
         timings.insert("minima".to_string(), ms(t));
+
+        // Confirm the minima off the set before calling them incorrect.
+        let t = Instant::now();
+        if opts.confirm && !set.spherical {
+            let idx: Vec<usize> = (0..minima.len())
+                .filter(|&i| set.distance_rad(&minima[i].rotation) > tol)
+                .take(opts.max_confirmed)
+                .collect();
+            if !idx.is_empty() {
+                let mut sub: Vec<Minimum> = idx.iter().map(|&i| minima[i].clone()).collect();
+                confirm_minima(&mut sub, &distance, &mopts);
+                for (m, &i) in sub.into_iter().zip(&idx) {
+                    minima[i] = m;
+                }
+                minima = merge_close(minima, mopts.merge_radius_rad);
+            }
+        }
+        timings.insert("confirm".to_string(), ms(t));
 
         let t = Instant::now();
         let gmin = minima.iter().map(|m| m.value).fold(f64::INFINITY, f64::min);
@@ -378,6 +409,7 @@ pub fn validate_landscape(
                     terminal_samples: minima.iter().map(|m| m.terminals.len()).sum(),
                     basin_samples: minima.iter().map(|m| m.basin_samples).sum(),
                     refined: best.refined,
+                    confirmed: false,
                 });
                 used.iter_mut().for_each(|u| *u = true);
             }
@@ -424,6 +456,7 @@ pub fn validate_landscape(
                     terminal_samples: on.iter().map(|&i| minima[i].terminals.len()).sum(),
                     basin_samples: on.iter().map(|&i| minima[i].basin_samples).sum(),
                     refined: best.refined,
+                    confirmed: false,
                 });
                 for i in on {
                     used[i] = true;

@@ -568,6 +568,79 @@ fn other_sizes() {
                 r.missed_symmetries.len(),
                 r.timings_ms.get("minima").copied().unwrap_or(0.0)
             );
+            if r.incorrect_minima > 0 {
+                println!("{} confirm {:?} ms", summary(&r), r.timings_ms.get("confirm"));
+            }
         }
+    }
+}
+
+#[test]
+#[ignore]
+fn probe_incorrect() {
+    use rand::{Rng, SeedableRng};
+    let pyr = pyramid_gp(GpMetric::Mgpd, 4);
+    let pyr_set = set_of(close(&[rot(Vector3::z(), 90.0)]));
+    let asym = GroupedPrimitives {
+        metric: GpMetric::Agpd,
+        groups: vec![
+            vec![origin()],
+            vec![Point3::new(1.0, 0.0, 0.0)],
+            vec![Point3::new(0.0, 1.0, 0.0)],
+            vec![Point3::new(0.0, 0.0, 1.0)],
+        ],
+    };
+    let triv = SymmetrySet::trivial(origin());
+    for (n, gp, set) in [(300_000usize, &pyr, &pyr_set), (1_000_000, &asym, &triv), (1_000_000, &pyr, &pyr_set)] {
+        let s = setup(n);
+        let r = run(&s, gp, set, 0);
+        println!("{}", summary(&r));
+        let f = gpd(gp);
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
+        for m in r.minima.iter().filter(|m| !m.correct).take(5) {
+            let mut q = UnitQuaternion::from_scaled_axis(Vector3::from(m.rotation_vector_rad));
+            let mut v = f(&[q])[0];
+            let v0 = v;
+            let mut step = 2f64.to_radians();
+            let mut it = 0;
+            while step > 1e-9 && it < 3000 {
+                it += 1;
+                let cands: Vec<_> = (0..3000)
+                    .map(|_| {
+                        let d = Vector3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5).normalize();
+                        UnitQuaternion::from_scaled_axis(d * step * rng.random::<f64>()) * q
+                    })
+                    .collect();
+                let vals = f(&cands);
+                let (bi, bv) = vals.iter().cloned().enumerate().fold((0, f64::INFINITY), |a, (i, x)| if x < a.1 { (i, x) } else { a });
+                if bv < v { v = bv; q = cands[bi]; step *= 1.5; } else { step *= 0.5; }
+            }
+            println!("  v0 {v0:.6} -> {v:.12} after {it}, dist {:.3} deg start {:?} end {:?}", set.distance_rad(&q).to_degrees(), m.rotation_vector_rad, q.scaled_axis().as_slice());
+        }
+    }
+}
+
+#[test]
+#[ignore]
+fn probe_fine() {
+    let pyr = pyramid_gp(GpMetric::Mgpd, 4);
+    let f = gpd(&pyr);
+    let limit = 2.0 * (PI / 8.0).sin();
+    let dirs = crate::so3::fibonacci_sphere(200_000);
+    for rv in [
+        [-0.24994686218601064, -0.6029913772447806, -0.7580976464755239],
+        [0.8611646718835201, -0.3567302451487755, 2.2243554326085837],
+        [0.6949323266007561, 0.2877367900822845, 0.7491676586887974],
+        [-0.5097976612540247, -0.2110740671964196, 0.7659944870551678],
+    ] {
+        let q = UnitQuaternion::from_scaled_axis(Vector3::from(rv));
+        let v0 = f(&[q])[0];
+        let mut line = format!("v0 - limit {:+.3e}:", v0 - limit);
+        for r in [1e-7, 1e-5, 1e-3, 1e-2, 5e-2] {
+            let c: Vec<_> = dirs.iter().map(|d| UnitQuaternion::from_scaled_axis(d * r) * q).collect();
+            let lo = f(&c).into_iter().fold(f64::INFINITY, f64::min);
+            line += &format!(" r {r:e}: {:+.3e}", lo - limit);
+        }
+        println!("{line}");
     }
 }

@@ -133,13 +133,18 @@ mod tests {
         assert_eq!(bop_symmetry_transforms(&[], &[ax], 0.1).len(), 32);
         assert_eq!(bop_symmetry_transforms(&[], &[ax, ax], 0.01).len(), 630);
         assert_eq!(bop_symmetry_transforms(&[], &[ax], 0.0).len(), 1);
-        assert_eq!(bop_symmetry_transforms(&[], &[(Vector3::zeros(), Vector3::zeros())], 0.01).len(), 1);
+        assert_eq!(
+            bop_symmetry_transforms(&[], &[(Vector3::zeros(), Vector3::zeros())], 0.01).len(),
+            1
+        );
     }
 
     #[test]
     fn composition_order() {
         // Discrete: translation-carrying half-turn about x through (0, 5, 0).
-        let d = [1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 10.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+        let d = [
+            1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 10.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+        ];
         let off = Vector3::new(1.0, 2.0, 0.0);
         let s = bop_symmetry_transforms(&[d], &[(Vector3::z(), off)], 0.5);
         let n = 7; // ⌈π/0.5⌉
@@ -147,12 +152,18 @@ mod tests {
         let p = Point3::new(0.3, -0.7, 2.0);
         for (idx, iso) in s.iter().enumerate() {
             let (di, ci) = (idx / n, idx % n);
-            let rc = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), ci as f64 * 2.0 * PI / n as f64);
+            let rc = UnitQuaternion::from_axis_angle(
+                &Vector3::z_axis(),
+                ci as f64 * 2.0 * PI / n as f64,
+            );
             let tc = -(rc * off) + off;
             let (rd, td) = if di == 0 {
                 (Matrix3::identity(), Vector3::zeros())
             } else {
-                (Matrix3::new(1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0), Vector3::new(0.0, 10.0, 0.0))
+                (
+                    Matrix3::new(1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0),
+                    Vector3::new(0.0, 10.0, 0.0),
+                )
             };
             let r = rc.to_rotation_matrix().matrix() * rd;
             let t = rc * td + tc;
@@ -178,7 +189,8 @@ mod tests {
         let input = Matrix3::new(m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10]);
         assert!((r.matrix() - input).norm() < 0.01);
         // Reflections are mapped to a proper rotation.
-        let refl = nearest_rotation(&Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, -1.0))).expect("svd");
+        let refl =
+            nearest_rotation(&Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, -1.0))).expect("svd");
         assert_relative_eq!(refl.matrix().determinant(), 1.0, epsilon = 1e-12);
         let nan = [f64::NAN; 16];
         assert!(discrete_symmetry_isometry(&nan).is_none());

@@ -167,12 +167,15 @@ pub(crate) const LANES: usize = 8;
 
 /// Row-major 3×3 rotation matrices of a block of up to [`LANES`] rotations, one lane each
 /// (unused lanes hold the identity).
+#[allow(clippy::needless_range_loop)] // lane loops index several arrays in step
 pub(crate) fn rotation_block(rotations: &[UnitQuaternion<f64>]) -> [[f32; LANES]; 9] {
     let mut m = [[0f32; LANES]; 9];
     for l in 0..LANES {
         let r = rotations
             .get(l)
-            .map_or_else(nalgebra::Matrix3::identity, |q| *q.to_rotation_matrix().matrix());
+            .map_or_else(nalgebra::Matrix3::identity, |q| {
+                *q.to_rotation_matrix().matrix()
+            });
         for a in 0..3 {
             for b in 0..3 {
                 m[3 * a + b][l] = r[(a, b)] as f32;
@@ -196,6 +199,7 @@ enum Reduce {
     Max,
 }
 
+#[allow(clippy::needless_range_loop)] // lane loops index several arrays in step
 fn gp_batch(
     gp: &GroupedPrimitives,
     center: &Point3<f64>,
@@ -400,7 +404,10 @@ mod tests {
             let gt = Isometry3::new(Vector3::new(0.5, 0.1, 2.0), Vector3::new(0.2, -0.4, 0.1));
             assert_eq!(amgpd(&gp, &gt, &gt), 0.0);
             for k in 1..4 {
-                let s = rotation_about(&c, &UnitQuaternion::from_axis_angle(&e, k as f64 * FRAC_PI_2));
+                let s = rotation_about(
+                    &c,
+                    &UnitQuaternion::from_axis_angle(&e, k as f64 * FRAC_PI_2),
+                );
                 let est = gt * s;
                 assert!(agpd(&gp, &gt, &est) < 1e-12);
                 assert!(mgpd(&gp, &gt, &est) < 1e-12);
@@ -418,7 +425,11 @@ mod tests {
         let gp = pyramid(c, Vector3::z_axis(), GpMetric::Mgpd);
         let gt = Isometry3::identity();
         for angle in [0.1, 0.3, PI / 4.0, 1.0, 2.0, 3.0] {
-            for axis in [Vector3::z_axis(), Vector3::x_axis(), Unit::new_normalize(Vector3::new(1.0, 2.0, 3.0))] {
+            for axis in [
+                Vector3::z_axis(),
+                Vector3::x_axis(),
+                Unit::new_normalize(Vector3::new(1.0, 2.0, 3.0)),
+            ] {
                 let est = rotation_about(&c, &UnitQuaternion::from_axis_angle(&axis, angle));
                 let a = agpd(&gp, &gt, &est);
                 let m = mgpd(&gp, &gt, &est);
@@ -427,7 +438,10 @@ mod tests {
             }
         }
         // Eighth turn about the axis: base points move 2·0.8·sin(π/8); centroid and tip stay.
-        let est = rotation_about(&c, &UnitQuaternion::from_axis_angle(&Vector3::z_axis(), PI / 4.0));
+        let est = rotation_about(
+            &c,
+            &UnitQuaternion::from_axis_angle(&Vector3::z_axis(), PI / 4.0),
+        );
         let d = 2.0 * 0.8 * (PI / 8.0).sin();
         assert_relative_eq!(mgpd(&gp, &gt, &est), d, epsilon = 1e-12);
         assert_relative_eq!(agpd(&gp, &gt, &est), d / 3.0, epsilon = 1e-12);
@@ -449,10 +463,16 @@ mod tests {
         let before = agpd(&gp, &Isometry3::identity(), &est);
         gp.groups.push(Vec::new());
         assert_relative_eq!(agpd(&gp, &Isometry3::identity(), &est), before);
-        let empty = GroupedPrimitives { metric: GpMetric::Agpd, groups: vec![] };
+        let empty = GroupedPrimitives {
+            metric: GpMetric::Agpd,
+            groups: vec![],
+        };
         assert_eq!(agpd(&empty, &Isometry3::identity(), &est), 0.0);
         assert_eq!(mgpd(&empty, &Isometry3::identity(), &est), 0.0);
-        assert_eq!(amgpd_batch(&empty, &Point3::origin(), &super_fibonacci(3)), vec![0.0; 3]);
+        assert_eq!(
+            amgpd_batch(&empty, &Point3::origin(), &super_fibonacci(3)),
+            vec![0.0; 3]
+        );
     }
 
     #[test]
@@ -464,7 +484,10 @@ mod tests {
         for (axis, angle) in [
             (Vector3::x_axis(), FRAC_PI_2),
             (Vector3::y_axis(), PI),
-            (Unit::new_normalize(Vector3::new(1.0, 1.0, 1.0)), 2.0 * PI / 3.0),
+            (
+                Unit::new_normalize(Vector3::new(1.0, 1.0, 1.0)),
+                2.0 * PI / 3.0,
+            ),
             (Unit::new_normalize(Vector3::new(1.0, 1.0, 0.0)), PI),
         ] {
             let est = rotation_about(&c, &UnitQuaternion::from_axis_angle(&axis, angle));
@@ -478,14 +501,21 @@ mod tests {
         let rotations = super_fibonacci(2003);
         for gp in [
             cube_gp(c),
-            pyramid(c, Unit::new_normalize(Vector3::new(0.3, 0.1, 1.0)), GpMetric::Mgpd),
+            pyramid(
+                c,
+                Unit::new_normalize(Vector3::new(0.3, 0.1, 1.0)),
+                GpMetric::Mgpd,
+            ),
             pyramid(c, Vector3::y_axis(), GpMetric::Agpd),
         ] {
             let batch = amgpd_batch(&gp, &c, &rotations);
             assert_eq!(batch.len(), rotations.len());
             for (r, b) in rotations.iter().zip(&batch) {
                 let single = amgpd(&gp, &Isometry3::identity(), &rotation_about(&c, r));
-                assert!((b - single).abs() < 1e-5 * (1.0 + single), "{b} vs {single}");
+                assert!(
+                    (b - single).abs() < 1e-5 * (1.0 + single),
+                    "{b} vs {single}"
+                );
             }
             let a = agpd_batch(&gp, &c, &rotations[..5]);
             let m = mgpd_batch(&gp, &c, &rotations[..5]);

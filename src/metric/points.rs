@@ -351,7 +351,6 @@ pub fn adds_batch(
     let g = NearestGrid::side_for(n);
     let grid = (rotations.len().saturating_mul(n) >= GRID_MIN_WORK.max(g * g * g * 8))
         .then(|| NearestGrid::new(&queries, r_max, g));
-    if let Some(gr) = &grid { if std::env::var("GPS_G").is_ok() { eprintln!("grid g {g} mean list {}", gr.mean_list_len()); } }
     rotations
         .par_iter()
         .with_min_len(4)
@@ -391,7 +390,7 @@ pub fn adds_batch(
 /// min over S of max over x of ‖R·(x − c) + c − S·x‖.
 ///
 /// S·x is precomputed for every symmetry; per rotation the symmetries are tried starting from
-/// the previous rotation's best, points are visited farthest-from-`center` first, and a
+/// the one whose rotation is nearest to R, points are visited farthest-from-`center` first, and a
 /// symmetry is abandoned as soon as its running maximum exceeds the best so far (exact: the
 /// result is the same minimum). An empty `symmetries` list is treated as {identity}.
 /// f32 internally, f64 results, rayon over rotations.
@@ -426,13 +425,31 @@ pub fn mssd_batch(
         })
         .collect();
     let n_sym = targets.len();
+    let sym_q: Vec<[f64; 4]> = symmetries
+        .iter()
+        .map(|s| {
+            let c = &s.rotation.quaternion().coords;
+            [c[0], c[1], c[2], c[3]]
+        })
+        .collect();
     let mut out = vec![0.0f64; rotations.len()];
     out.par_chunks_mut(64)
         .zip(rotations.par_chunks(64))
         .for_each(|(out, chunk)| {
             let mut rotated = (vec![0f32; n], vec![0f32; n], vec![0f32; n]);
-            let mut start = 0usize;
             for (o, r) in out.iter_mut().zip(chunk) {
+                // Start with the symmetry whose rotation is nearest to R: usually the winner,
+                // so the others are abandoned after a point or two.
+                let rq = &r.quaternion().coords;
+                let start = sym_q
+                    .iter()
+                    .enumerate()
+                    .map(|(i, s)| {
+                        let dot = s[0] * rq[0] + s[1] * rq[1] + s[2] * rq[2] + s[3] * rq[3];
+                        (dot.abs(), i)
+                    })
+                    .fold((f64::NEG_INFINITY, 0), |a, b| if b.0 > a.0 { b } else { a })
+                    .1;
                 let m = r.to_rotation_matrix();
                 let m = m.matrix().map(|v| v as f32);
                 for i in 0..n {
@@ -442,7 +459,6 @@ pub fn mssd_batch(
                     rotated.2[i] = m[(2, 0)] * x + m[(2, 1)] * y + m[(2, 2)] * z;
                 }
                 let mut best = f32::INFINITY;
-                let mut best_s = start;
                 for step in 0..n_sym {
                     let si = (start + step) % n_sym;
                     let t = &targets[si];
@@ -461,10 +477,8 @@ pub fn mssd_batch(
                     }
                     if worst < best {
                         best = worst;
-                        best_s = si;
                     }
                 }
-                start = best_s;
                 *o = (best.max(0.0) as f64).sqrt();
             }
         });
@@ -533,7 +547,9 @@ mod tests {
             .iter()
             .map(|x| {
                 let g = gt * x;
-                pts.iter().map(|y| (g - est * y).norm()).fold(f64::INFINITY, f64::min)
+                pts.iter()
+                    .map(|y| (g - est * y).norm())
+                    .fold(f64::INFINITY, f64::min)
             })
             .sum::<f64>()
             / pts.len() as f64;
@@ -549,13 +565,21 @@ mod tests {
         let gt = Isometry3::new(Vector3::new(0.1, 0.0, 0.8), Vector3::new(0.4, 0.1, -0.2));
         // A rotation about the cylinder axis by a multiple of the discretisation step.
         let step = 2.0 * PI / 315.0;
-        let est = gt * rotation_about(&c, &UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 40.0 * step));
+        let est = gt
+            * rotation_about(
+                &c,
+                &UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 40.0 * step),
+            );
         assert!(mssd(&pts, &syms, &gt, &est) < 1e-9);
         // Without symmetries it is large; ADD-S is small.
         assert!(mssd(&pts, &[], &gt, &est) > 0.2); // 2·0.3·sin(22.9°) ≈ 0.233
         assert!(adds(&pts, &gt, &est) < 0.02);
         // Off-step angles: MSSD ≤ the farthest point's movement over half a step.
-        let est = gt * rotation_about(&c, &UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 40.5 * step));
+        let est = gt
+            * rotation_about(
+                &c,
+                &UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 40.5 * step),
+            );
         assert!(mssd(&pts, &syms, &gt, &est) <= 2.0 * 0.3 * (0.5 * step / 2.0).sin() + 1e-9);
     }
 
@@ -566,7 +590,8 @@ mod tests {
         assert_relative_eq!(rotation_error_rad(&gt, &est), 1.0, epsilon = 1e-12);
         assert_eq!(translation_error(&gt, &est), 0.0);
         // Matches the trace formula.
-        let m = est.rotation.to_rotation_matrix().matrix() * gt.rotation.to_rotation_matrix().matrix().transpose();
+        let m = est.rotation.to_rotation_matrix().matrix()
+            * gt.rotation.to_rotation_matrix().matrix().transpose();
         let tr_angle = ((m.trace() - 1.0) / 2.0).clamp(-1.0, 1.0).acos();
         assert_relative_eq!(rotation_error_rad(&gt, &est), tr_angle, epsilon = 1e-12);
     }
@@ -579,7 +604,9 @@ mod tests {
         let add_b = add_batch(&pts, &c, &rotations);
         let adds_b = adds_batch(&pts, &c, &rotations);
         let syms = bop_symmetry_transforms(
-            &[[-1.0, 0.0, 0.0, 0.02, 0.0, -1.0, 0.0, -0.04, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0]],
+            &[[
+                -1.0, 0.0, 0.0, 0.02, 0.0, -1.0, 0.0, -0.04, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+            ]],
             &[],
             0.01,
         );
@@ -594,6 +621,26 @@ mod tests {
         }
         assert!(adds_batch(&[], &c, &rotations).iter().all(|d| *d == 0.0));
         assert!(mssd_batch(&pts, &[], &c, &[]).is_empty());
+    }
+
+    #[test]
+    fn adds_batch_grid_path_matches_single() {
+        // 257 points × 20 000 rotations is enough work to take the candidate-grid path.
+        let pts = random_points(257, 11);
+        let c = Point3::new(0.0, 0.01, 0.0);
+        let rotations = super_fibonacci(20_000);
+        let batch = adds_batch(&pts, &c, &rotations);
+        for i in (0..rotations.len()).step_by(97) {
+            let single = adds(
+                &pts,
+                &Isometry3::identity(),
+                &rotation_about(&c, &rotations[i]),
+            );
+            assert_relative_eq!(batch[i], single, epsilon = 1e-6);
+        }
+        // Same values as the k-d tree path (small batches).
+        let small = adds_batch(&pts, &c, &rotations[..50]);
+        assert_eq!(&batch[..50], &small[..]);
     }
 
     #[test]

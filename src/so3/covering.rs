@@ -81,7 +81,8 @@ pub fn covering_radius_deg(samples: &[UnitQuaternion<f64>], n_probe: usize, seed
     let refined = order
         .par_iter()
         .map(|&i| {
-            let mut local = Pcg64::seed_from_u64(seed ^ (0x9E37_79B9_7F4A_7C15u64.wrapping_mul(i as u64 + 1)));
+            let mut local =
+                Pcg64::seed_from_u64(seed ^ (0x9E37_79B9_7F4A_7C15u64.wrapping_mul(i as u64 + 1)));
             refine_probe(&tree, probes[i], dist[i], &mut local)
         })
         .reduce(|| 0.0, f64::max);
@@ -170,12 +171,19 @@ mod tests {
             (10_000_000, 0.80),
         ] {
             let b = covering_radius_lower_bound_deg(n);
-            assert!((b - deg).abs() < 0.051 * deg.max(1.0), "n {n}: {b} vs {deg}");
+            assert!(
+                (b - deg).abs() < 0.051 * deg.max(1.0),
+                "n {n}: {b} vs {deg}"
+            );
         }
         // Asymptotic form.
         let n = 1e9;
         let asym = (6.0 * std::f64::consts::PI * 1.43 / n).cbrt().to_degrees();
-        assert_relative_eq!(covering_radius_lower_bound_deg(n as usize), asym, max_relative = 1e-6);
+        assert_relative_eq!(
+            covering_radius_lower_bound_deg(n as usize),
+            asym,
+            max_relative = 1e-6
+        );
         assert_eq!(covering_radius_lower_bound_deg(1), 180.0);
     }
 

@@ -217,8 +217,10 @@ mod tests {
     fn equal_area_rings() {
         // Mean of z over all centres is 0 and each ring has the right z.
         let nside = 8u64;
-        let mean: f64 =
-            (0..n_pixels(nside)).map(|p| pix2zphi_ring(nside, p).0).sum::<f64>() / 768.0;
+        let mean: f64 = (0..n_pixels(nside))
+            .map(|p| pix2zphi_ring(nside, p).0)
+            .sum::<f64>()
+            / 768.0;
         assert!(mean.abs() < 1e-12);
     }
 }

@@ -63,11 +63,6 @@ impl<const D: usize> KdTree<D> {
         }
     }
 
-    /// Number of points.
-    pub(crate) fn len(&self) -> usize {
-        self.pts.len()
-    }
-
     /// The leaves as ranges of tree-order positions, in order.
     pub(crate) fn leaf_ranges(&self) -> Vec<(usize, usize)> {
         self.ranges_at_depth(self.depth)
@@ -174,7 +169,18 @@ impl<const D: usize> KdTree<D> {
         }
         let mut off = [0f32; D];
         let mut worst = f32::INFINITY;
-        self.knn_rec(q, 1, 0, self.pts.len(), 0, 0.0, &mut off, m, out, &mut worst);
+        self.knn_rec(
+            q,
+            1,
+            0,
+            self.pts.len(),
+            0,
+            0.0,
+            &mut off,
+            m,
+            out,
+            &mut worst,
+        );
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -333,7 +339,9 @@ fn build_rec<const D: usize>(
         }
     }
     let mid = entries.len() / 2;
-    entries.select_nth_unstable_by(mid, |a, b| a.1[dim].total_cmp(&b.1[dim]).then(a.0.cmp(&b.0)));
+    entries.select_nth_unstable_by(mid, |a, b| {
+        a.1[dim].total_cmp(&b.1[dim]).then(a.0.cmp(&b.0))
+    });
     let val = entries[mid].1[dim];
     splits.push((node as u32, dim as u8, val));
     let (left, right) = entries.split_at_mut(mid);
@@ -375,8 +383,13 @@ mod tests {
             let pts: Vec<[f32; 3]> = (0..n)
                 .map(|_| [rng.random(), rng.random(), rng.random::<f32>() * 0.1])
                 .collect();
-            let tree = KdTree::new(pts.iter().enumerate().map(|(i, p)| (i as u32, *p)).collect());
-            assert_eq!(tree.len(), n);
+            let tree = KdTree::new(
+                pts.iter()
+                    .enumerate()
+                    .map(|(i, p)| (i as u32, *p))
+                    .collect(),
+            );
+            assert_eq!(tree.points().len(), n);
             let mut out = Vec::new();
             for _ in 0..200 {
                 let q = [rng.random(), rng.random(), rng.random()];
@@ -398,9 +411,17 @@ mod tests {
     #[test]
     fn duplicates_are_fine() {
         let pts = vec![[0.5f32; 4]; 100];
-        let tree = KdTree::new(pts.iter().enumerate().map(|(i, p)| (i as u32, *p)).collect());
+        let tree = KdTree::new(
+            pts.iter()
+                .enumerate()
+                .map(|(i, p)| (i as u32, *p))
+                .collect(),
+        );
         let mut out = Vec::new();
         tree.nearest_n(&[0.5; 4], 5, &mut out);
-        assert_eq!(out.iter().map(|x| x.1).collect::<Vec<_>>(), vec![0, 1, 2, 3, 4]);
+        assert_eq!(
+            out.iter().map(|x| x.1).collect::<Vec<_>>(),
+            vec![0, 1, 2, 3, 4]
+        );
     }
 }

@@ -22,8 +22,8 @@ mod rotation;
 mod sampling;
 mod sphere;
 
-pub use healpix::{healpix_centres, HealpixOrdering};
 pub use covering::{covering_radius_deg, covering_radius_lower_bound_deg, COVERING_THICKNESS_R3};
+pub use healpix::{healpix_centres, HealpixOrdering};
 pub use neighbours::Neighbours;
 pub use rotation::{from_rotation_vector, geodesic_angle, rotation_vector};
 pub use sampling::{

@@ -225,8 +225,7 @@ impl Ctx<'_> {
         s: &mut Scratch,
     ) {
         s.queries.clear();
-        s.queries
-            .extend((lo..hi).filter(|&p| ids[p] & MIRROR == 0));
+        s.queries.extend((lo..hi).filter(|&p| ids[p] & MIRROR == 0));
         if s.queries.is_empty() {
             return;
         }
@@ -317,7 +316,9 @@ impl Ctx<'_> {
             );
             // Exact only if the ball of radius d_m(p) around p lies inside the candidate ball.
             let covered = s.found.len() == self.fetch
-                && s.found.last().is_some_and(|x| x.0.sqrt() + e <= radius * (1.0 - 1e-5));
+                && s.found
+                    .last()
+                    .is_some_and(|x| x.0.sqrt() + e <= radius * (1.0 - 1e-5));
             if !covered {
                 self.tree.nearest_n(&q, self.fetch, &mut s.found);
             }
@@ -536,7 +537,11 @@ mod tests {
             }
         }
         // Covering radius at 2·10⁴ ≈ 1.4 × 6.3°; the 12th neighbour is within ~2.5× of it.
-        assert!(max_d.to_degrees() < 20.0, "max neighbour distance {}", max_d.to_degrees());
+        assert!(
+            max_d.to_degrees() < 20.0,
+            "max neighbour distance {}",
+            max_d.to_degrees()
+        );
         let frac = symmetric as f64 / (n * k) as f64;
         assert!(frac > 0.8, "symmetric fraction {frac}");
     }
@@ -548,8 +553,14 @@ mod tests {
         let eps = 0.01;
         let mut q: Vec<UnitQuaternion<f64>> = super_fibonacci(500);
         let a = q.len();
-        q.push(UnitQuaternion::from_axis_angle(&axis, std::f64::consts::PI - eps));
-        q.push(UnitQuaternion::from_axis_angle(&axis, -(std::f64::consts::PI - eps)));
+        q.push(UnitQuaternion::from_axis_angle(
+            &axis,
+            std::f64::consts::PI - eps,
+        ));
+        q.push(UnitQuaternion::from_axis_angle(
+            &axis,
+            -(std::f64::consts::PI - eps),
+        ));
         let b = q.len() - 1;
         // And an explicit −q copy of sample 3.
         q.push(UnitQuaternion::new_unchecked(-q[3].into_inner()));

@@ -114,25 +114,23 @@ pub fn hopf_grid(level: u32) -> Vec<UnitQuaternion<f64>> {
         .map(|j| (0.5 * TAU * (j as f64 + 0.5) / n_psi as f64).sin_cos())
         .collect();
     let mut out = vec![UnitQuaternion::identity(); n_pix * n_psi];
-    out.par_chunks_mut(n_psi)
-        .enumerate()
-        .for_each(|(p, row)| {
-            let (z, phi) = healpix::pix2zphi_nest(nside, p as u64);
-            let cos_half_theta = (0.5 * (1.0 + z)).max(0.0).sqrt();
-            let sin_half_theta = (0.5 * (1.0 - z)).max(0.0).sqrt();
-            let (sin_phi, cos_phi) = phi.sin_cos();
-            for (slot, &(sin_hp, cos_hp)) in row.iter_mut().zip(&psi_half) {
-                // cos(φ + ψ/2) and sin(φ + ψ/2) by the addition theorems.
-                let c = cos_phi * cos_hp - sin_phi * sin_hp;
-                let s = sin_phi * cos_hp + cos_phi * sin_hp;
-                *slot = UnitQuaternion::new_normalize(Quaternion::new(
-                    cos_half_theta * cos_hp,
-                    cos_half_theta * sin_hp,
-                    sin_half_theta * c,
-                    sin_half_theta * s,
-                ));
-            }
-        });
+    out.par_chunks_mut(n_psi).enumerate().for_each(|(p, row)| {
+        let (z, phi) = healpix::pix2zphi_nest(nside, p as u64);
+        let cos_half_theta = (0.5 * (1.0 + z)).max(0.0).sqrt();
+        let sin_half_theta = (0.5 * (1.0 - z)).max(0.0).sqrt();
+        let (sin_phi, cos_phi) = phi.sin_cos();
+        for (slot, &(sin_hp, cos_hp)) in row.iter_mut().zip(&psi_half) {
+            // cos(φ + ψ/2) and sin(φ + ψ/2) by the addition theorems.
+            let c = cos_phi * cos_hp - sin_phi * sin_hp;
+            let s = sin_phi * cos_hp + cos_phi * sin_hp;
+            *slot = UnitQuaternion::new_normalize(Quaternion::new(
+                cos_half_theta * cos_hp,
+                cos_half_theta * sin_hp,
+                sin_half_theta * c,
+                sin_half_theta * s,
+            ));
+        }
+    });
     out
 }
 
@@ -176,6 +174,31 @@ mod tests {
             assert_relative_eq!(c[1], r * a.cos(), epsilon = 1e-12);
             assert_relative_eq!(c[2], big_r * b.sin(), epsilon = 1e-12);
             assert_relative_eq!(c[3], big_r * b.cos(), epsilon = 1e-12);
+        }
+    }
+
+    #[test]
+    fn super_fibonacci_large_n_is_accurate() {
+        // The tabulated angle sums against direct evaluation (with exact reduction) at 2²⁰.
+        let n = 1usize << 20;
+        let q = super_fibonacci(n);
+        let turn = |x: f64| (TAU * x.fract()).sin_cos();
+        for i in [0usize, 1, 1023, 1024, 1025, 500_000, 777_777, n - 1] {
+            let s = i as f64 + 0.5;
+            let (sa, ca) = turn(s / SUPER_FIBONACCI_PHI);
+            let (sb, cb) = turn(s / SUPER_FIBONACCI_PSI);
+            let r = (s / n as f64).sqrt();
+            let big_r = (1.0 - s / n as f64).sqrt();
+            let c = &q[i].quaternion().coords;
+            for (got, want) in [
+                (c[0], r * sa),
+                (c[1], r * ca),
+                (c[2], big_r * sb),
+                (c[3], big_r * cb),
+            ] {
+                assert!((got - want).abs() < 1e-9, "i {i}: {got} vs {want}");
+            }
+            assert!((c.norm() - 1.0).abs() < 1e-14);
         }
     }
 
@@ -254,8 +277,14 @@ mod tests {
             let cov = covering_radius_deg(&g, 50_000, 7);
             let bound = covering_radius_lower_bound_deg(g.len());
             let ratio = cov / bound;
-            eprintln!("hopf level {level}: n {} covering {cov:.3} bound {bound:.3} ratio {ratio:.3}", g.len());
-            assert!(ratio > 1.15 && ratio < 1.75, "level {level}: {cov}° vs {bound}°");
+            eprintln!(
+                "hopf level {level}: n {} covering {cov:.3} bound {bound:.3} ratio {ratio:.3}",
+                g.len()
+            );
+            assert!(
+                ratio > 1.15 && ratio < 1.75,
+                "level {level}: {cov}° vs {bound}°"
+            );
         }
     }
 }

@@ -28,6 +28,11 @@ pub struct SymmetryCriteria {
     pub min_within_4pct: f64,
     /// Continuous axes: smallest share of points within 4 % of d at generic angles.
     pub continuous_min_within_4pct: f64,
+    /// Largest share of points farther than `far` from the surface: a handle or spout swept
+    /// into empty space is not a small local feature, however little of the surface it is.
+    pub max_far_share: f64,
+    /// The "far" distance of `max_far_share`, units of d.
+    pub far: f64,
     /// Largest distance of the axis line from the centroid (units of d): features heavy enough
     /// to pull the centroid off the axis are not small local features.
     pub max_axis_offset: f64,
@@ -49,6 +54,8 @@ impl Default for SymmetryCriteria {
             min_within_4pct: 0.92,
             continuous_min_within_4pct: 0.85,
             max_axis_offset: 0.015,
+            max_far_share: 0.028,
+            far: 0.095,
             max_slip_share: 0.30,
             slip_angle_deg: 5.0,
             continuous_max_median_over_floor: 3.0,
@@ -71,6 +78,7 @@ impl SymmetryCriteria {
         s.median <= (self.max_median_over_floor * floor).max(self.min_median).max(0.5 * abs_floor)
             && (outer - inner) <= self.max_moderate_share
             && outer >= self.min_within_4pct
+            && 1.0 - s.within(self.far) <= self.max_far_share
     }
 
     /// The looser distance test applied at generic angles once the slippage test has shown the
@@ -80,6 +88,7 @@ impl SymmetryCriteria {
         let hi = 0.04f64.max(abs_floor);
         s.median <= (self.continuous_max_median_over_floor * floor).max(self.min_median).max(0.5 * abs_floor)
             && s.within(hi) >= self.continuous_min_within_4pct
+            && 1.0 - s.within(self.far) <= self.max_far_share
     }
 }
 
@@ -484,6 +493,10 @@ impl Ctx<'_> {
         let passing: Vec<u32> = (2..=max).filter(|&n| self.passes(&Self::rot(&line, TAU / n as f64), &line.offset)).collect();
         if std::env::var("GPSYM_DEBUG").is_ok() {
             eprintln!("decide {:?} off {:?} passing {:?}", line.dir.as_ref(), line.offset, passing);
+        }
+        // Every order up to the search limit passes: continuous for all practical purposes.
+        if passing.len() as u32 == max - 1 {
+            return Some(Detection { line, order: None, residual: residual_at(generic[0]) });
         }
         // Largest passing order whose every power passes (a group); else the next one down.
         for &n in passing.iter().rev() {
