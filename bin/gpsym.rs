@@ -27,6 +27,12 @@ struct Cli {
 enum Command {
     /// Find every rotational symmetry, the ES6D category and the grouped primitives.
     Analyze(AnalyzeArgs),
+    /// Write the bundled toy models (one per category plus an asymmetric one) as PLY files.
+    Assets {
+        /// Output directory.
+        #[arg(long, default_value = "assets")]
+        out: PathBuf,
+    },
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -94,6 +100,7 @@ fn main() -> ExitCode {
     }
     let result = match cli.command {
         Command::Analyze(a) => run_analyze(a),
+        Command::Assets { out } => run_assets(&out),
     };
     match result {
         Ok(code) => code,
@@ -102,6 +109,15 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
+}
+
+fn run_assets(out: &Path) -> Result<ExitCode> {
+    for (name, mesh, category) in gpsym::mesh::shapes::toy_assets() {
+        let path = out.join(name);
+        gpsym::util::write_atomic(&path, mesh.to_ply_ascii().as_bytes())?;
+        println!("{} (expected category {category})", path.display());
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 fn collect_inputs(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {

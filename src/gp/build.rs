@@ -50,18 +50,6 @@ fn extent(samples: &[Point3<f64>], c: &Point3<f64>, v: &Vector3<f64>) -> f64 {
     samples.iter().map(|p| (p - c).dot(v).abs()).fold(0.0, f64::max)
 }
 
-/// The orbit of `v` under the rotations (deduplicated).
-fn orbit(v: &Vector3<f64>, group: &[UnitQuaternion<f64>]) -> Vec<Vector3<f64>> {
-    let mut out: Vec<Vector3<f64>> = Vec::new();
-    for g in group {
-        let w = g * v;
-        if out.iter().all(|u| (u - w).norm() > 1e-3 * v.norm().max(1e-12)) {
-            out.push(w);
-        }
-    }
-    out
-}
-
 impl GroupedPrimitives {
     /// Builds the GP of `mesh` from its symmetry analysis.
     ///
@@ -109,16 +97,24 @@ impl GroupedPrimitives {
                 aux_factor = vec![(1, if es6d { 0.8 } else { 1.0 })];
             }
             (Category::MultiDiscrete, _) => {
-                let mut grouped: Vec<Vector3<f64>> = Vec::new();
-                for a in &sym.axes {
-                    for v in [a.axis.into_inner(), -a.axis.into_inner()] {
-                        if grouped.iter().any(|u| (u - v).norm() < 1e-3) {
-                            continue;
-                        }
-                        let o = orbit(&v, &sym.group);
-                        grouped.extend(o.iter().copied());
-                        dirs.push(o);
+                // Primitives are the tips ±e of every axis; two tips share a group when a group
+                // element maps one onto the other (within 3°, the group is measured, not exact).
+                let tips: Vec<Vector3<f64>> = sym.axes.iter().flat_map(|a| [a.axis.into_inner(), -a.axis.into_inner()]).collect();
+                let mut assigned = vec![false; tips.len()];
+                let cos_tol = 3f64.to_radians().cos();
+                for i in 0..tips.len() {
+                    if assigned[i] {
+                        continue;
                     }
+                    assigned[i] = true;
+                    let mut members = vec![tips[i]];
+                    for j in (i + 1)..tips.len() {
+                        if !assigned[j] && sym.group.iter().any(|g| (g * tips[i]).dot(&tips[j]) > cos_tol) {
+                            assigned[j] = true;
+                            members.push(tips[j]);
+                        }
+                    }
+                    dirs.push(members);
                 }
             }
             _ => {

@@ -45,8 +45,9 @@ pub struct MinimaOptions {
 
 impl MinimaOptions {
     /// The defaults for a sample set with covering radius `covering_radius_deg`: merge radius
-    /// 2 × covering radius, escape radius 3 × covering radius, first step = covering radius, last step 0.05°, 100 rounds, at most
-    /// 2000 refined minima.
+    /// 2 × covering radius, escape radius 3 × covering radius, first refinement step =
+    /// covering radius, last step 0.05°, 100 refinement rounds, at most 2000 refined minima;
+    /// confirmation with 256 candidates × at most 400 rounds.
     pub fn from_covering_radius_deg(covering_radius_deg: f64) -> MinimaOptions {
         let cov = covering_radius_deg.to_radians();
         MinimaOptions {
@@ -179,9 +180,10 @@ fn close_pairs(pts: &[[f64; 4]], radius_rad: f64, mut pair: impl FnMut(usize, us
 
 /// Lets every terminal sample of `descent` escape (see [`MinimaOptions::escape_radius_rad`];
 /// the samples within the radius are collected by a breadth-first walk of `neighbours`),
-/// clusters the final terminals (single linkage within `opts.merge_radius_rad`), refines the lowest `opts.max_refined` clusters on `distance`
-/// (when `opts.refine`), merges refined minima that end up within the merge radius of each
-/// other, and returns the minima sorted by value (ties by sample index).
+/// clusters the final terminals (single linkage within `opts.merge_radius_rad`), refines the
+/// lowest `opts.max_refined` clusters on `distance` (when `opts.refine`), merges refined
+/// minima that end up within the merge radius of each other, and returns the minima sorted
+/// by value (ties by sample index).
 ///
 /// Deterministic for a given landscape, graph and options (the closure must be too).
 pub fn find_minima(

@@ -31,7 +31,7 @@ mod report;
 mod tests;
 
 pub use descent::Descent;
-pub use minima::{find_minima, refine_minima, MinimaOptions, Minimum};
+pub use minima::{confirm_minima, find_minima, refine_minima, MinimaOptions, Minimum};
 pub use report::{
     validate, validate_landscape, MinimumKind, MinimumRecord, MissedSymmetry, ReportMeta,
     ValidateOptions, ValidateReport,

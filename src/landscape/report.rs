@@ -93,7 +93,9 @@ pub struct ValidateReport {
     pub missed_symmetries: Vec<MissedSymmetry>,
     /// Covering radius (dispersion) of the sample set, degrees.
     pub covering_radius_deg: f64,
-    /// Wall-clock times of the stages, milliseconds.
+    /// Wall-clock times of the stages, milliseconds: "evaluate" (only from [`validate`]),
+    /// "descent", "minima" (escape, clustering, refinement), "confirm", "classify" (continuum
+    /// detection included), "total".
     pub timings_ms: BTreeMap<String, f64>,
     /// Point minima counted in the rotation-vector ball as the paper does: a rotation by π
     /// counts twice (±v on the boundary; "by π" = within 1° of 180° for a refined minimum,

@@ -207,6 +207,9 @@ fn pyramid_gp(metric: GpMetric, n: usize) -> GroupedPrimitives {
     }
 }
 
+/// At 5·10⁴ samples the MGPD landscape of an order-n pyramid shows exactly its n rotations
+/// (1 + 2⌊n/2⌋ points in the ball). Denser sets (≥ 3·10⁵) also reach the tiny basins of
+/// MGPD's genuine false minima (see `mgpd_square_pyramid_has_a_genuine_false_minimum`).
 #[test]
 fn pyramid_mgpd_minima_follow_the_order() {
     let s = setup(50_000);
@@ -281,9 +284,10 @@ fn pyramid_mgpd_order_3_has_false_minima() {
 }
 
 #[test]
-fn escape_removes_stalls_in_narrow_valleys() {
-    // Pure greedy descent (escape off) stalls in the cube's non-smooth AGPD valleys at 10^5
-    // samples, k = 12; the escape stage removes every false minimum.
+fn escape_and_confirmation_remove_stalls() {
+    // Pure greedy descent + pattern search (escape and confirmation off) stalls in the cube's
+    // non-smooth AGPD valleys at 10^5 samples, k = 12; either stage alone removes every false
+    // minimum.
     let s = setup(100_000);
     let gp = cube_gp();
     let set = set_of(close(&[rot(Vector3::z(), 90.0), rot(Vector3::x(), 90.0)]));
@@ -294,23 +298,98 @@ fn escape_removes_stalls_in_narrow_valleys() {
         metric: "AGPD".into(),
         covering_radius_deg: s.cov,
     };
-    let off = ValidateOptions {
-        escape_factor: 0.0,
-        ..ValidateOptions::default()
+    let with = |escape: bool, confirm: bool| {
+        let opts = ValidateOptions {
+            escape_factor: if escape { 3.0 } else { 0.0 },
+            confirm,
+            ..ValidateOptions::default()
+        };
+        validate_landscape(&land, &s.nb, gpd(&gp), &set, &meta, &opts).expect("ok")
     };
-    let r_off = validate_landscape(&land, &s.nb, gpd(&gp), &set, &meta, &off).expect("ok");
-    let r_on = validate_landscape(
-        &land,
-        &s.nb,
-        gpd(&gp),
-        &set,
-        &meta,
-        &ValidateOptions::default(),
-    )
-    .expect("ok");
-    assert!(r_off.incorrect_minima > 0, "{}", summary(&r_off));
-    assert_eq!(r_on.incorrect_minima, 0, "{}", summary(&r_on));
-    assert_eq!(r_on.minima_in_ball, 33);
+    let neither = with(false, false);
+    assert!(neither.incorrect_minima > 0, "{}", summary(&neither));
+    for (escape, confirm) in [(true, false), (false, true), (true, true)] {
+        let r = with(escape, confirm);
+        let info = summary(&r);
+        assert_eq!(
+            r.incorrect_minima, 0,
+            "escape {escape} confirm {confirm}: {info}"
+        );
+        assert_eq!(
+            r.minima_in_ball, 33,
+            "escape {escape} confirm {confirm}: {info}"
+        );
+    }
+}
+
+#[test]
+fn mgpd_square_pyramid_has_a_genuine_false_minimum() {
+    // A finding: the 4-fold pyramid GP (unit apex, unit 4-point base ring) has non-strict
+    // MGPD minima at value 2·sin(π/8) ≈ 0.7654 (base points tied at 45° from their nearest
+    // rotated points), 54–62° from the symmetry set. The validator finds them at ≥ 3·10⁵
+    // super-Fibonacci samples (6 at 3·10⁵, 14 at 10⁶). This rotation is one of them after a
+    // long random search; nothing within 2° of it is lower.
+    let gp = pyramid_gp(GpMetric::Mgpd, 4);
+    let f = gpd(&gp);
+    let limit = 2.0 * (PI / 8.0).sin();
+    let q = UnitQuaternion::from_scaled_axis(Vector3::new(
+        0.8611646718835201,
+        -0.3567302451487755,
+        2.2243554326085837,
+    ));
+    let v0 = f(&[q])[0];
+    assert!((v0 - limit).abs() < 1e-6, "{v0}");
+    let set = set_of(close(&[rot(Vector3::z(), 90.0)]));
+    assert!(set.distance_rad(&q).to_degrees() > 50.0);
+    let dirs = crate::so3::fibonacci_sphere(4000);
+    for radius_deg in [1e-4, 0.01, 0.5, 2.0] {
+        let c: Vec<UnitQuaternion<f64>> = dirs
+            .iter()
+            .map(|d| UnitQuaternion::from_scaled_axis(d * f64::to_radians(radius_deg)) * q)
+            .collect();
+        let lowest = f(&c).into_iter().fold(f64::INFINITY, f64::min);
+        assert!(lowest > limit - 1e-9, "radius {radius_deg}°: {lowest}");
+    }
+}
+
+#[test]
+fn confirmation_dissolves_a_saddle_stall() {
+    // At 10⁶ samples the asymmetric GP's descent once stalled 1.4° from the half-turn about x
+    // (a saddle that descends only along the rotation angle, quadratically, while every
+    // lateral move rises linearly). The randomised confirmation walks down to the identity;
+    // a genuine minimum stays put.
+    let gp = GroupedPrimitives {
+        metric: GpMetric::Agpd,
+        groups: vec![
+            vec![origin()],
+            vec![Point3::new(1.0, 0.0, 0.0)],
+            vec![Point3::new(0.0, 1.0, 0.0)],
+            vec![Point3::new(0.0, 0.0, 1.0)],
+        ],
+    };
+    let f = gpd(&gp);
+    let opts = MinimaOptions::from_covering_radius_deg(2.39);
+    let start = |q: UnitQuaternion<f64>| Minimum {
+        rotation: q,
+        value: f(&[q])[0],
+        sample: 0,
+        terminals: vec![0],
+        basin_samples: 1,
+        refined: true,
+        confirmed: false,
+    };
+    let stall = UnitQuaternion::from_scaled_axis(Vector3::new(
+        3.1170003813727005,
+        0.0002669420370682077,
+        0.0001278483390330107,
+    ));
+    let mut m = vec![start(stall), start(UnitQuaternion::identity())];
+    assert!(m[0].value > 0.99);
+    confirm_minima(&mut m, &f, &opts);
+    assert!(m[0].value < 1e-3, "{}", m[0].value);
+    assert!(m[0].rotation.angle().to_degrees() < 0.5);
+    assert!(m[1].rotation.angle() < 1e-12);
+    assert!(m.iter().all(|x| x.confirmed));
 }
 
 #[test]
@@ -569,78 +648,12 @@ fn other_sizes() {
                 r.timings_ms.get("minima").copied().unwrap_or(0.0)
             );
             if r.incorrect_minima > 0 {
-                println!("{} confirm {:?} ms", summary(&r), r.timings_ms.get("confirm"));
+                println!(
+                    "{} confirm {:?} ms",
+                    summary(&r),
+                    r.timings_ms.get("confirm")
+                );
             }
         }
-    }
-}
-
-#[test]
-#[ignore]
-fn probe_incorrect() {
-    use rand::{Rng, SeedableRng};
-    let pyr = pyramid_gp(GpMetric::Mgpd, 4);
-    let pyr_set = set_of(close(&[rot(Vector3::z(), 90.0)]));
-    let asym = GroupedPrimitives {
-        metric: GpMetric::Agpd,
-        groups: vec![
-            vec![origin()],
-            vec![Point3::new(1.0, 0.0, 0.0)],
-            vec![Point3::new(0.0, 1.0, 0.0)],
-            vec![Point3::new(0.0, 0.0, 1.0)],
-        ],
-    };
-    let triv = SymmetrySet::trivial(origin());
-    for (n, gp, set) in [(300_000usize, &pyr, &pyr_set), (1_000_000, &asym, &triv), (1_000_000, &pyr, &pyr_set)] {
-        let s = setup(n);
-        let r = run(&s, gp, set, 0);
-        println!("{}", summary(&r));
-        let f = gpd(gp);
-        let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
-        for m in r.minima.iter().filter(|m| !m.correct).take(5) {
-            let mut q = UnitQuaternion::from_scaled_axis(Vector3::from(m.rotation_vector_rad));
-            let mut v = f(&[q])[0];
-            let v0 = v;
-            let mut step = 2f64.to_radians();
-            let mut it = 0;
-            while step > 1e-9 && it < 3000 {
-                it += 1;
-                let cands: Vec<_> = (0..3000)
-                    .map(|_| {
-                        let d = Vector3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5).normalize();
-                        UnitQuaternion::from_scaled_axis(d * step * rng.random::<f64>()) * q
-                    })
-                    .collect();
-                let vals = f(&cands);
-                let (bi, bv) = vals.iter().cloned().enumerate().fold((0, f64::INFINITY), |a, (i, x)| if x < a.1 { (i, x) } else { a });
-                if bv < v { v = bv; q = cands[bi]; step *= 1.5; } else { step *= 0.5; }
-            }
-            println!("  v0 {v0:.6} -> {v:.12} after {it}, dist {:.3} deg start {:?} end {:?}", set.distance_rad(&q).to_degrees(), m.rotation_vector_rad, q.scaled_axis().as_slice());
-        }
-    }
-}
-
-#[test]
-#[ignore]
-fn probe_fine() {
-    let pyr = pyramid_gp(GpMetric::Mgpd, 4);
-    let f = gpd(&pyr);
-    let limit = 2.0 * (PI / 8.0).sin();
-    let dirs = crate::so3::fibonacci_sphere(200_000);
-    for rv in [
-        [-0.24994686218601064, -0.6029913772447806, -0.7580976464755239],
-        [0.8611646718835201, -0.3567302451487755, 2.2243554326085837],
-        [0.6949323266007561, 0.2877367900822845, 0.7491676586887974],
-        [-0.5097976612540247, -0.2110740671964196, 0.7659944870551678],
-    ] {
-        let q = UnitQuaternion::from_scaled_axis(Vector3::from(rv));
-        let v0 = f(&[q])[0];
-        let mut line = format!("v0 - limit {:+.3e}:", v0 - limit);
-        for r in [1e-7, 1e-5, 1e-3, 1e-2, 5e-2] {
-            let c: Vec<_> = dirs.iter().map(|d| UnitQuaternion::from_scaled_axis(d * r) * q).collect();
-            let lo = f(&c).into_iter().fold(f64::INFINITY, f64::min);
-            line += &format!(" r {r:e}: {:+.3e}", lo - limit);
-        }
-        println!("{line}");
     }
 }

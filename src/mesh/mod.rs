@@ -12,6 +12,7 @@ mod geometry;
 mod obj;
 mod pcd;
 mod ply;
+pub mod shapes;
 
 pub use geometry::{CentroidKind, PrincipalAxes, SurfaceSamples};
 

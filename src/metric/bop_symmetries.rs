@@ -41,8 +41,8 @@ pub fn discrete_symmetry_isometry(m: &[f64; 16]) -> Option<Isometry3<f64>> {
 /// The symmetry transformations of a BOP model, exactly as bop_toolkit's
 /// `get_symmetry_transformations(model_info, max_sym_disc_step)`:
 ///
-/// 1. the discrete list is [identity] + `discrete` (each a row-major 4×4, orthonormalised by
-///    SVD, translation kept; entries that are not finite are skipped);
+/// 1. the discrete list is the identity followed by `discrete` (each a row-major 4×4,
+///    orthonormalised by SVD, translation kept; entries that are not finite are skipped);
 /// 2. each continuous entry (axis, offset) becomes n = ⌈π / `max_sym_disc_step`⌉ rotations
 ///    R_i = rot(i·2π/n, axis), i = 0 … n−1 (the identity included, as in current bop_toolkit),
 ///    with t_i = −R_i·offset + offset, i.e. rotations about the line through `offset`; all
@@ -61,7 +61,9 @@ pub fn discrete_symmetry_isometry(m: &[f64; 16]) -> Option<Isometry3<f64>> {
 /// use nalgebra::{Point3, Vector3};
 ///
 /// // A half-turn about z (discrete) and a continuous axis along z through (0, 0, 0).
-/// let half_turn = [-1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+/// let half_turn = [
+///     -1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+/// ];
 /// assert_eq!(bop_symmetry_transforms(&[half_turn], &[], 0.01).len(), 2);
 /// let s = bop_symmetry_transforms(&[], &[(Vector3::z(), Vector3::zeros())], 0.01);
 /// assert_eq!(s.len(), 315);

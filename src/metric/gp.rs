@@ -546,7 +546,12 @@ mod tests {
         }
 
         #[test]
-        fn prop_invariant_to_gp_symmetry(gt in arb_pose(), est in arb_pose(), k in 1usize..4, mgpd_metric in any::<bool>()) {
+        fn prop_invariant_to_gp_symmetry(
+            gt in arb_pose(),
+            est in arb_pose(),
+            k in 1usize..4,
+            mgpd_metric in any::<bool>(),
+        ) {
             let c = Point3::new(0.1, 0.2, -0.1);
             let e = Unit::new_normalize(Vector3::new(0.2, -0.5, 1.0));
             let metric = if mgpd_metric { GpMetric::Mgpd } else { GpMetric::Agpd };
@@ -558,7 +563,10 @@ mod tests {
         }
 
         #[test]
-        fn prop_batch_equals_single(r in prop::array::uniform3(-3.0f64..3.0), mgpd_metric in any::<bool>()) {
+        fn prop_batch_equals_single(
+            r in prop::array::uniform3(-3.0f64..3.0),
+            mgpd_metric in any::<bool>(),
+        ) {
             let c = Point3::new(-0.05, 0.02, 0.3);
             let mut gp = cube_gp(c);
             if mgpd_metric {

@@ -306,8 +306,10 @@ pub fn add_batch(
 /// use gpsym::so3::super_fibonacci;
 /// use nalgebra::{Isometry3, Point3};
 ///
-/// let points: Vec<Point3<f64>> =
-///     (0..200).map(|i| Point3::new((i as f64).cos(), (i as f64 * 0.7).sin(), i as f64 * 0.01)).collect();
+/// let points: Vec<Point3<f64>> = (0..200)
+///     .map(|i| i as f64)
+///     .map(|t| Point3::new(t.cos(), (0.7 * t).sin(), 0.01 * t))
+///     .collect();
 /// let c = Point3::new(0.0, 0.0, 1.0);
 /// let rotations = super_fibonacci(20);
 /// let batch = adds_batch(&points, &c, &rotations);
@@ -692,7 +694,11 @@ mod tests {
         #![proptest_config(ProptestConfig::with_cases(64))]
 
         #[test]
-        fn prop_adds_le_add_and_nonnegative(gt in arb_pose(), est in arb_pose(), seed in 0u64..1000) {
+        fn prop_adds_le_add_and_nonnegative(
+            gt in arb_pose(),
+            est in arb_pose(),
+            seed in 0u64..1000,
+        ) {
             let pts = random_points(64, seed);
             let a = add(&pts, &gt, &est);
             let s = adds(&pts, &gt, &est);
@@ -716,7 +722,8 @@ mod tests {
             let id = Isometry3::identity();
             prop_assert!((add_batch(&pts, &c, &[q])[0] - add(&pts, &id, &est)).abs() < 1e-6);
             prop_assert!((adds_batch(&pts, &c, &[q])[0] - adds(&pts, &id, &est)).abs() < 1e-6);
-            prop_assert!((mssd_batch(&pts, &[], &c, &[q])[0] - mssd(&pts, &[], &id, &est)).abs() < 1e-6);
+            let m = mssd(&pts, &[], &id, &est);
+            prop_assert!((mssd_batch(&pts, &[], &c, &[q])[0] - m).abs() < 1e-6);
         }
     }
 }

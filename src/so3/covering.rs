@@ -45,10 +45,11 @@ fn random_unit3<R: Rng + ?Sized>(rng: &mut R) -> Vector3<f64> {
 /// in a k-d tree over the samples in R⁴ (samples stored with w ≥ 0, each probe queried as q and
 /// −q, so q ≡ −q). The worst probes (max(64, n_probe/100) of them) are then refined by a local
 /// pattern search (random directions, shrinking step, down to 0.1 % of the distance) that
-/// maximises the nearest-sample distance, i.e. climbs to a Voronoi vertex. The result is a **lower estimate** of the true
-/// covering radius that converges to it from below; with 10⁴–10⁵ probes it is typically within
-/// a few per cent. Deterministic for a given `seed`. Returns 180° for an empty set and 0 when
-/// `n_probe` is 0.
+/// maximises the nearest-sample distance, i.e. climbs to a Voronoi vertex. The result is a
+/// **lower estimate** of the true covering radius that converges to it from below; with
+/// 10⁴–10⁵ probes it is typically within a few per cent (13.9° against Alexa's 14.07° for
+/// 4 096 super-Fibonacci rotations). Deterministic for a given `seed`. Returns 180° for an
+/// empty set and 0 when `n_probe` is 0.
 ///
 /// # Examples
 ///

@@ -339,9 +339,8 @@ fn build_rec<const D: usize>(
         }
     }
     let mid = entries.len() / 2;
-    entries.select_nth_unstable_by(mid, |a, b| {
-        a.1[dim].total_cmp(&b.1[dim]).then(a.0.cmp(&b.0))
-    });
+    // Deterministic for a given input order (ties are left where the selection puts them).
+    entries.select_nth_unstable_by(mid, |a, b| a.1[dim].total_cmp(&b.1[dim]));
     let val = entries[mid].1[dim];
     splits.push((node as u32, dim as u8, val));
     let (left, right) = entries.split_at_mut(mid);

@@ -10,8 +10,10 @@ use super::rotation::canonical_coords;
 /// by index.
 const EXTRA: usize = 2;
 /// Candidate radius of a leaf = RADIUS_DM·d_m(c) + RADIUS_RHO·ρ (see `Ctx::leaf`).
-const RADIUS_DM: f32 = 1.1;
+const RADIUS_DM: f32 = 1.0;
 const RADIUS_RHO: f32 = 1.0;
+/// Safety factor on the m-th distance carried over from the previous leaf.
+const HINT_MARGIN: f32 = 1.05;
 /// Squared-chord slack that covers the f32 rounding of the tree: coordinates are rounded by
 /// ≤ 6e-8 and the f32 squared distance has a relative error of a few 1e-7.
 fn tie_slack(d2: f64) -> f64 {
@@ -207,14 +209,19 @@ struct Scratch {
     keys: Vec<u64>,
     cand_pos: Vec<u32>,
     queries: Vec<usize>,
+    /// Largest m-th distance of the previous leaf (see `Ctx::leaf`).
+    dm_hint: Option<f32>,
 }
 
 impl Ctx<'_> {
     /// Neighbour lists of the canonical samples of one leaf [lo, hi).
     ///
-    /// All of them share one candidate set: with c the centroid of the leaf's samples, ρ their
-    /// largest distance to c and d_m(c) the distance from c to its m-th nearest tree point,
-    /// every sample p has d_m(p) ≤ d_m(c) + ρ, so its m nearest lie within d_m(c) + 2ρ of c.
+    /// All of them share one candidate set, the tree points within R = d̂ + ρ of c, where c is
+    /// the centroid of the leaf's samples, ρ their largest distance to c and d̂ an estimate of
+    /// the m-th-neighbour distance (m = k + 1 + EXTRA). For a sample p at ‖p − c‖ = e, the m
+    /// nearest candidates are its true m nearest tree points whenever d_m(p) + e ≤ R (the ball
+    /// of radius d_m(p) around p then lies inside the candidate ball); that is checked per
+    /// sample, and a sample that fails it runs its own k-NN query, so the result is exact.
     fn leaf(
         &self,
         lo: usize,
@@ -242,13 +249,23 @@ impl Ctx<'_> {
             .iter()
             .map(|&p| dist2(&pts[p], &c).sqrt())
             .fold(0f32, f32::max);
-        self.tree.nearest_n(&c, self.fetch, &mut s.found);
-        let d_mc = if s.found.len() < self.fetch {
-            f32::INFINITY
-        } else {
-            s.found.last().map_or(f32::INFINITY, |x| x.0.sqrt())
+        // Scale of the m-th neighbour distance here: the previous (adjacent, in tree order)
+        // leaf's largest m-th distance when it needed no fallback, else c's own m-th distance.
+        // Either way the result is exact (see `covered` below); this only sets the cost.
+        let d_mc = match s.dm_hint.take() {
+            Some(h) => h * HINT_MARGIN,
+            None => {
+                self.tree.nearest_n(&c, self.fetch, &mut s.found);
+                if s.found.len() < self.fetch {
+                    f32::INFINITY
+                } else {
+                    s.found.last().map_or(f32::INFINITY, |x| x.0.sqrt())
+                }
+            }
         };
         let radius = (RADIUS_DM * d_mc + RADIUS_RHO * rho) * (1.0 + 1e-5) + 1e-6;
+        let mut leaf_dm = 0f32;
+        let mut fallbacks = 0usize;
         s.cand_pos.clear();
         {
             let cand_pos = &mut s.cand_pos;
@@ -273,8 +290,10 @@ impl Ctx<'_> {
             let row_start = qi * self.k;
             let q = pts[p];
             let e = dist2(&q, &c).sqrt();
-            // d_m(p) ≤ d_m(c) + ‖p − c‖: only candidates within that can be among the m nearest.
-            // Likewise d_m(p) ≤ d_m(p′) + ‖p − p′‖ for the previous sample p′ of this leaf.
+            // Keep only candidates within a likely bound of d_m(p): d_m(c) + ‖p − c‖ (a proven
+            // bound when d_m(c) is exact), or d_m(p′) + ‖p − p′‖ for the previous sample p′.
+            // Any threshold is safe: with ≥ m survivors their m smallest are the m smallest of
+            // the candidate set, and with fewer the sample falls back to its own query.
             let bound = match prev {
                 Some((qp, dp)) => (d_mc + e).min(dp + dist2(&q, &qp).sqrt()),
                 None => d_mc + e,
@@ -320,17 +339,20 @@ impl Ctx<'_> {
                     .last()
                     .is_some_and(|x| x.0.sqrt() + e <= radius * (1.0 - 1e-5));
             if !covered {
+                fallbacks += 1;
                 self.tree.nearest_n(&q, self.fetch, &mut s.found);
             }
             prev = match s.found.last() {
                 Some(x) if s.found.len() == self.fetch => Some((q, x.0.sqrt())),
                 _ => None,
             };
+            leaf_dm = leaf_dm.max(prev.map_or(f32::INFINITY, |p| p.1));
             let Some(row) = chunk.get_mut(row_start..row_start + self.k) else {
                 continue;
             };
             self.finish_row(ids[p] as usize, row, s);
         }
+        s.dm_hint = (fallbacks == 0 && leaf_dm.is_finite()).then_some(leaf_dm);
     }
 
     /// Re-ranks the f32 candidates in `s.found` in f64 for sample `i`, handles the rare
@@ -509,6 +531,41 @@ mod tests {
             }
         }
         assert_eq!(mismatched, 0);
+    }
+
+    #[test]
+    fn matches_brute_force_on_clustered_sets() {
+        // A dense cluster near the identity, a dense cluster of half-turns (w ≈ 0, both signs)
+        // and a sparse uniform background: exercises the shared-candidate fallbacks, the
+        // mirror band and the both-signs path.
+        use crate::so3::covering::random_rotation;
+        use rand::SeedableRng;
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(17);
+        let mut q: Vec<UnitQuaternion<f64>> = Vec::new();
+        for _ in 0..3000 {
+            let r = random_rotation(&mut rng);
+            q.push(UnitQuaternion::from_scaled_axis(r.scaled_axis() * 0.02));
+        }
+        for _ in 0..2000 {
+            let r = random_rotation(&mut rng);
+            let axis = nalgebra::Vector3::new(0.01, 0.02, 1.0) + r.scaled_axis() * 0.01;
+            let e = nalgebra::Unit::new_normalize(axis);
+            let sign = if q.len().is_multiple_of(2) { 1.0 } else { -1.0 };
+            q.push(UnitQuaternion::from_axis_angle(
+                &e,
+                sign * (std::f64::consts::PI - 0.01),
+            ));
+        }
+        for _ in 0..150 {
+            q.push(random_rotation(&mut rng));
+        }
+        for k in [1usize, 12, 16] {
+            let nb = Neighbours::build(&q, k);
+            let bf = brute(&q, k);
+            for (i, row) in bf.iter().enumerate() {
+                assert_eq!(nb.neighbours(i), &row[..], "k {k} sample {i}");
+            }
+        }
     }
 
     #[test]

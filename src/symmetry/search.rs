@@ -494,15 +494,30 @@ impl Ctx<'_> {
         if std::env::var("GPSYM_DEBUG").is_ok() {
             eprintln!("decide {:?} off {:?} passing {:?}", line.dir.as_ref(), line.offset, passing);
         }
-        // Every order up to the search limit passes: continuous for all practical purposes.
-        if passing.len() as u32 == max - 1 {
+        // Every order up to the search limit passes on a point cloud (no slippage test):
+        // continuous for all practical purposes.
+        let slip_known = self.test.slip_share(&line.dir, &line.offset, crit.slip_angle_deg.to_radians()).is_some();
+        if !slip_known && passing.len() as u32 == max - 1 {
             return Some(Detection { line, order: None, residual: residual_at(generic[0]) });
         }
-        // Largest passing order whose every power passes (a group); else the next one down.
-        for &n in passing.iter().rev() {
+        // On shapes whose surface barely moves under a wrong rotation (a fine pyramid), many
+        // orders pass the tolerance; the true order is the one that lands at the noise level.
+        // Keep the orders whose residual is close to the best, then take the largest of them
+        // whose every power also lands that well.
+        let residuals: Vec<(u32, f64)> = passing.iter().map(|&n| (n, residual_at(TAU / n as f64))).collect();
+        let best = residuals.iter().map(|r| r.1).fold(f64::INFINITY, f64::min);
+        if std::env::var("GPSYM_DEBUG").is_ok() {
+            eprintln!("residuals {residuals:?} identity {}", residual_at(0.0));
+        }
+        // "Close": within 5 % of the identity's own residual (the sampling level) plus a quarter
+        // of the best order's excess over it (approximate symmetries of real objects).
+        let identity = residual_at(0.0);
+        let close = |r: f64| r <= best + 0.25 * (best - identity).max(0.0) + 0.05 * identity;
+        let candidates: Vec<u32> = residuals.iter().filter(|r| close(r.1)).map(|r| r.0).collect();
+        for &n in candidates.iter().rev() {
             let powers_ok = (2..=n / 2).all(|k| {
                 let g = gcd(k, n);
-                (g != 1 && passing.contains(&(n / g))) || self.passes(&Self::rot(&line, TAU * k as f64 / n as f64), &line.offset)
+                (g != 1 && candidates.contains(&(n / g))) || close(residual_at(TAU * k as f64 / n as f64))
             });
             if powers_ok {
                 return Some(Detection { line, order: Some(n), residual: residual_at(TAU / n as f64) });
