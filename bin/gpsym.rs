@@ -14,7 +14,11 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "gpsym", version, about = "Rotational symmetry, grouped primitives and symmetry-aware pose distances for 6D pose estimation (ES6D)")]
+#[command(
+    name = "gpsym",
+    version,
+    about = "Rotational symmetry, grouped primitives and symmetry-aware pose distances for 6D pose estimation (ES6D)"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -27,12 +31,50 @@ struct Cli {
 enum Command {
     /// Find every rotational symmetry, the ES6D category and the grouped primitives.
     Analyze(AnalyzeArgs),
+    /// Validate a loss: every minimum of its SO(3) landscape must be a correct pose (exit 1 if not).
+    Validate(ValidateArgs),
     /// Write the bundled toy models (one per category plus an asymmetric one) as PLY files.
     Assets {
         /// Output directory.
         #[arg(long, default_value = "assets")]
         out: PathBuf,
     },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum LossArg {
+    /// Each object's own A(M)GPD: MGPD for category 2, AGPD otherwise.
+    Amgpd,
+    /// AGPD for every object.
+    Agpd,
+    /// ADD-S (BOP adi) over surface samples.
+    Adds,
+    /// ADD over surface samples.
+    Add,
+}
+
+#[derive(Args)]
+struct ValidateArgs {
+    /// Mesh files or directories (searched recursively).
+    #[arg(required = true)]
+    paths: Vec<PathBuf>,
+    /// The distance to validate.
+    #[arg(long, value_enum, default_value_t = LossArg::Amgpd)]
+    metric: LossArg,
+    /// Super-Fibonacci SO(3) samples.
+    #[arg(long, default_value_t = 100_000)]
+    samples: usize,
+    /// Neighbours per sample in the descent graph.
+    #[arg(long, default_value_t = 12)]
+    neighbours: usize,
+    /// Write the JSON reports ('-' = stdout): an array, one report per object.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Write PNG figures: the three panels and the Fig. 1 sweep (for several objects, a directory).
+    #[arg(long)]
+    png: Option<PathBuf>,
+    #[command(flatten)]
+    analysis: AnalysisArgs,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -96,11 +138,14 @@ struct AnalyzeArgs {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     if let Some(n) = cli.threads {
-        let _ = rayon::ThreadPoolBuilder::new().num_threads(n).build_global();
+        let _ = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global();
     }
     let result = match cli.command {
         Command::Analyze(a) => run_analyze(a),
         Command::Assets { out } => run_assets(&out),
+        Command::Validate(v) => run_validate(v),
     };
     match result {
         Ok(code) => code,
@@ -109,6 +154,137 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
+}
+
+fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
+    use gpsym::validate::{sweeps, validate_object, LossKind, ValidationOptions};
+    let files = collect_inputs(&a.paths)?;
+    let json_stdout = a.json.as_deref() == Some(Path::new("-"));
+    let analysed = analyze_all(&files, &a.analysis, json_stdout)?;
+    let loss = match a.metric {
+        LossArg::Amgpd => LossKind::Amgpd,
+        LossArg::Agpd => LossKind::Agpd,
+        LossArg::Adds => LossKind::Adds,
+        LossArg::Add => LossKind::Add,
+    };
+    let opts = ValidationOptions {
+        samples: a.samples,
+        neighbours: a.neighbours,
+        ..ValidationOptions::default()
+    };
+    let pb = progress(analysed.len(), json_stdout, "validate");
+    let mut reports = Vec::new();
+    for an in &analysed {
+        let v = validate_object(an, loss, &opts)
+            .with_context(|| format!("validating {}", an.report.source))?;
+        if let Some(png) = &a.png {
+            let stem = Path::new(&an.report.source).with_extension("");
+            let name = stem
+                .iter()
+                .rev()
+                .take(2)
+                .map(|s| s.to_string_lossy().into_owned())
+                .collect::<Vec<_>>();
+            let name = if name.first().is_some_and(|n| n == "textured") {
+                name.get(1).cloned().unwrap_or_default()
+            } else {
+                name.first().cloned().unwrap_or_default()
+            };
+            let (main, sweep) = if analysed.len() == 1 {
+                (
+                    png.clone(),
+                    png.with_file_name(format!(
+                        "{}_sweep.png",
+                        png.file_stem()
+                            .map(|s| s.to_string_lossy().into_owned())
+                            .unwrap_or_default()
+                    )),
+                )
+            } else {
+                (
+                    png.join(format!("{name}_validation.png")),
+                    png.join(format!("{name}_sweep.png")),
+                )
+            };
+            if let Some(dir) = main.parent() {
+                std::fs::create_dir_all(dir).ok();
+            }
+            gpsym::plot::plot_validation_report(
+                &main,
+                &an.report.gp,
+                &v.landscape,
+                &v.report,
+                &an.symmetry.set,
+            )?;
+            let curves = sweeps(an, 720, opts.model_points);
+            gpsym::plot::plot_sweep_labeled(
+                &sweep,
+                &curves,
+                &format!("{name}: distance vs rotation angle"),
+                "rotation angle (deg)",
+                &format!(
+                    "distance ({})",
+                    if an.report.unit == Unit::Mm {
+                        "mm"
+                    } else {
+                        "m"
+                    }
+                ),
+            )?;
+        }
+        reports.push(v.report);
+        pb.inc(1);
+    }
+    pb.finish_and_clear();
+    if let Some(j) = &a.json {
+        write_json(j, &reports)?;
+    }
+    if !json_stdout {
+        println!(
+            "{:<40} {:>4} {:>6} {:>7} {:>9} {:>7}  worst incorrect",
+            "object", "cat", "metric", "minima", "incorrect", "missed"
+        );
+        for r in &reports {
+            let name = Path::new(&r.source)
+                .iter()
+                .rev()
+                .take(2)
+                .collect::<Vec<_>>()
+                .into_iter()
+                .rev()
+                .collect::<PathBuf>();
+            let worst = r.worst_incorrect.as_ref().map_or("-".to_string(), |w| {
+                format!(
+                    "{:.1}° from S(O), value {:.3}",
+                    w.distance_to_symmetry_deg, w.value
+                )
+            });
+            println!(
+                "{:<40} {:>4} {:>6} {:>7} {:>9} {:>7}  {}",
+                name.display(),
+                r.category,
+                r.metric,
+                r.minima.len(),
+                r.incorrect_minima,
+                r.missed_symmetries.len(),
+                worst
+            );
+        }
+    }
+    let bad = reports.iter().filter(|r| r.incorrect_minima > 0).count();
+    if !json_stdout {
+        println!(
+            "{} of {} objects have only correct minima under {}",
+            reports.len() - bad,
+            reports.len(),
+            reports.first().map_or("-", |r| r.metric.as_str())
+        );
+    }
+    Ok(if bad == 0 {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
 }
 
 fn run_assets(out: &Path) -> Result<ExitCode> {
@@ -135,7 +311,10 @@ fn progress(n: usize, quiet: bool, what: &str) -> ProgressBar {
         return ProgressBar::hidden();
     }
     let pb = ProgressBar::new(n as u64);
-    pb.set_style(ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} {elapsed}").unwrap_or_else(|_| ProgressStyle::default_bar()));
+    pb.set_style(
+        ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} {elapsed}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
     pb.set_message(what.to_string());
     pb
 }
@@ -146,12 +325,28 @@ fn report_options(a: &AnalysisArgs, meshes: &[Mesh]) -> ReportOptions {
         StyleArg::Es6d => GpStyle::Es6d,
     };
     let radius = match (style, a.gp_radius) {
-        (GpStyle::Es6d, None) => Some(meshes.iter().map(|m| m.bounding_box_diagonal() / 2.0).sum::<f64>() / meshes.len().max(1) as f64),
+        (GpStyle::Es6d, None) => Some(
+            meshes
+                .iter()
+                .map(|m| m.bounding_box_diagonal() / 2.0)
+                .sum::<f64>()
+                / meshes.len().max(1) as f64,
+        ),
         (_, r) => r,
     };
     ReportOptions {
-        analysis: AnalysisOptions { rho: a.rho, max_order: a.max_order, seed: a.seed, ..AnalysisOptions::default() },
-        gp: GpOptions { style, radius, trim_asymmetric: a.trim_asymmetric, ..GpOptions::default() },
+        analysis: AnalysisOptions {
+            rho: a.rho,
+            max_order: a.max_order,
+            seed: a.seed,
+            ..AnalysisOptions::default()
+        },
+        gp: GpOptions {
+            style,
+            radius,
+            trim_asymmetric: a.trim_asymmetric,
+            ..GpOptions::default()
+        },
         unit: a.unit.map(|u| match u {
             UnitArg::Mm => Unit::Mm,
             UnitArg::M => Unit::M,
@@ -204,7 +399,8 @@ fn run_analyze(a: AnalyzeArgs) -> Result<ExitCode> {
     let json_stdout = a.json.as_deref() == Some(Path::new("-"));
     let results = analyze_all(&files, &a.analysis, json_stdout)?;
     if let Some(j) = &a.json {
-        let reports: Vec<&gpsym::report::AnalyzeReport> = results.iter().map(|r| &r.report).collect();
+        let reports: Vec<&gpsym::report::AnalyzeReport> =
+            results.iter().map(|r| &r.report).collect();
         if reports.len() == 1 {
             write_json(j, reports[0])?;
         } else {
@@ -222,7 +418,11 @@ fn run_analyze(a: AnalyzeArgs) -> Result<ExitCode> {
                 rep.gp.metric,
                 rep.diameter,
                 if rep.unit == Unit::Mm { "mm" } else { "m" },
-                if rep.unit_guessed { " (unit guessed from size)" } else { "" }
+                if rep.unit_guessed {
+                    " (unit guessed from size)"
+                } else {
+                    ""
+                }
             );
             for s in &rep.symmetries {
                 let order = s.order.map_or("∞".to_string(), |n| n.to_string());
@@ -236,12 +436,23 @@ fn run_analyze(a: AnalyzeArgs) -> Result<ExitCode> {
                 );
             }
             let sizes: Vec<usize> = rep.gp.groups.iter().map(|g| g.len()).collect();
-            println!("    grouped primitives: {} groups, sizes {:?}", sizes.len(), sizes);
+            println!(
+                "    grouped primitives: {} groups, sizes {:?}",
+                sizes.len(),
+                sizes
+            );
         }
     }
-    let found = ModelsInfo::from_reports(&results.iter().map(|r| (r.report.clone(), r.mesh.bounding_box())).collect::<Vec<_>>());
+    let found = ModelsInfo::from_reports(
+        &results
+            .iter()
+            .map(|r| (r.report.clone(), r.mesh.bounding_box()))
+            .collect::<Vec<_>>(),
+    );
     if let Some(p) = &a.models_info {
-        found.write(p).with_context(|| format!("writing {}", p.display()))?;
+        found
+            .write(p)
+            .with_context(|| format!("writing {}", p.display()))?;
     }
     if let Some(p) = &a.compare {
         let reference = ModelsInfo::load(p)?;
@@ -249,7 +460,10 @@ fn run_analyze(a: AnalyzeArgs) -> Result<ExitCode> {
         if rows.is_empty() {
             bail!("{}: no object ids in common with the inputs", p.display());
         }
-        println!("{:>4} {:>8} {:>6} {:>9} {:>7} {:>10} {:>10}  agree", "obj", "ref_cat", "cat", "ref_disc", "disc", "disc_err°", "cont_err°");
+        println!(
+            "{:>4} {:>8} {:>6} {:>9} {:>7} {:>10} {:>10}  agree",
+            "obj", "ref_cat", "cat", "ref_disc", "disc", "disc_err°", "cont_err°"
+        );
         let opt = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.2}"));
         for r in &rows {
             println!(

@@ -9,7 +9,11 @@ fn main() {
     let t = SymmetryTest::new(&mesh, c, d, 100_000, 4000, 7);
     println!("floor {:.4}", t.noise_floor);
     for i in (2..a.len()).step_by(4) {
-        let ax = Unit::new_normalize(Vector3::new(a[i].parse().unwrap(), a[i + 1].parse().unwrap(), a[i + 2].parse().unwrap()));
+        let ax = Unit::new_normalize(Vector3::new(
+            a[i].parse().unwrap(),
+            a[i + 1].parse().unwrap(),
+            a[i + 2].parse().unwrap(),
+        ));
         let n: f64 = a[i + 3].parse().unwrap();
         let r = UnitQuaternion::from_axis_angle(&ax, std::f64::consts::TAU / n);
         let s = t.stats(&r, &Vector3::zeros());

@@ -152,12 +152,22 @@ pub fn bop_symmetries(sym: &SymmetryAnalysis, to_mm: f64) -> BopSymmetries {
     match (sym.category, sym.set.continuous_axis) {
         (Category::Spherical, _) => {
             // BOP has no spherical entry: three perpendicular continuous axes through the centre.
-            for a in [nalgebra::Vector3::x(), nalgebra::Vector3::y(), nalgebra::Vector3::z()] {
-                out.symmetries_continuous.push(BopContinuous { axis: arr(&a), offset: arr(&c).map(r9) });
+            for a in [
+                nalgebra::Vector3::x(),
+                nalgebra::Vector3::y(),
+                nalgebra::Vector3::z(),
+            ] {
+                out.symmetries_continuous.push(BopContinuous {
+                    axis: arr(&a),
+                    offset: arr(&c).map(r9),
+                });
             }
         }
         (_, Some(e)) => {
-            out.symmetries_continuous.push(BopContinuous { axis: arr(&e).map(r9), offset: arr(&c).map(r9) });
+            out.symmetries_continuous.push(BopContinuous {
+                axis: arr(&e).map(r9),
+                offset: arr(&c).map(r9),
+            });
             for q in sym.set.discrete.iter().skip(1) {
                 push_discrete(&mut out, q);
             }
@@ -208,7 +218,11 @@ pub fn analyze_mesh(mesh: Mesh, opts: &ReportOptions, t_load_ms: f64) -> Result<
     timings_ms.insert("gp".to_string(), t_gp);
     let gp = GroupedPrimitives {
         metric: gp.metric,
-        groups: gp.groups.iter().map(|g| g.iter().map(|p| p.map(r9)).collect()).collect(),
+        groups: gp
+            .groups
+            .iter()
+            .map(|g| g.iter().map(|p| p.map(r9)).collect())
+            .collect(),
     };
     let report = AnalyzeReport {
         source: mesh.source.display().to_string(),
@@ -236,5 +250,9 @@ pub fn analyze_mesh(mesh: Mesh, opts: &ReportOptions, t_load_ms: f64) -> Result<
         gp,
         timings_ms,
     };
-    Ok(Analysed { mesh, symmetry, report })
+    Ok(Analysed {
+        mesh,
+        symmetry,
+        report,
+    })
 }

@@ -13,15 +13,27 @@ fn bundled_assets_match_their_categories() {
     for (name, generated, expected) in shapes::toy_assets() {
         let path = dir.join(name);
         let mesh = Mesh::load(&path).unwrap_or_else(|e| panic!("{e} (run `gpsym assets`)"));
-        assert_eq!(mesh.vertices.len(), generated.vertices.len(), "{name} is stale: rerun `gpsym assets`");
+        assert_eq!(
+            mesh.vertices.len(),
+            generated.vertices.len(),
+            "{name} is stale: rerun `gpsym assets`"
+        );
         let a = analyze_mesh(mesh, &ReportOptions::default(), 0.0).expect("analysis");
-        assert_eq!(a.report.category, expected, "{name}: {:?}", a.report.symmetries);
+        assert_eq!(
+            a.report.category, expected,
+            "{name}: {:?}",
+            a.report.symmetries
+        );
     }
 }
 
 #[test]
 fn cube_has_3_fourfold_4_threefold_6_twofold_axes_and_4_gp_groups() {
-    let a = analyze(&shapes::cuboid(25.0, 25.0, 25.0, 8), &AnalysisOptions::default()).expect("analysis");
+    let a = analyze(
+        &shapes::cuboid(25.0, 25.0, 25.0, 8),
+        &AnalysisOptions::default(),
+    )
+    .expect("analysis");
     assert_eq!(a.category, Category::MultiDiscrete);
     let count = |n| a.axes.iter().filter(|x| x.order == Some(n)).count();
     assert_eq!((count(4), count(3), count(2)), (3, 4, 6));
@@ -35,7 +47,11 @@ fn cube_has_3_fourfold_4_threefold_6_twofold_axes_and_4_gp_groups() {
 
 #[test]
 fn box_with_three_distinct_sides_is_d2() {
-    let a = analyze(&shapes::cuboid(30.0, 20.0, 12.0, 8), &AnalysisOptions::default()).expect("analysis");
+    let a = analyze(
+        &shapes::cuboid(30.0, 20.0, 12.0, 8),
+        &AnalysisOptions::default(),
+    )
+    .expect("analysis");
     assert_eq!(a.category, Category::MultiDiscrete);
     assert_eq!(a.axes.len(), 3);
     assert!(a.axes.iter().all(|x| x.order == Some(2)));
@@ -44,19 +60,41 @@ fn box_with_three_distinct_sides_is_d2() {
 #[test]
 fn prisms_are_dihedral_and_pyramids_cyclic_for_every_order_3_to_13() {
     for n in 3..=13usize {
-        let prism = analyze(&shapes::prism(n, 50.0, 120.0), &AnalysisOptions::default()).expect("prism");
+        let prism =
+            analyze(&shapes::prism(n, 50.0, 120.0), &AnalysisOptions::default()).expect("prism");
         let main = prism.axes.iter().map(|a| a.order.unwrap_or(0)).max();
         assert_eq!(main, Some(n as u32), "prism {n}: {:?}", prism.axes);
-        assert_eq!(prism.group.len(), 2 * n, "prism {n}: D_{n} has {} elements", 2 * n);
-        let expected = if n as u32 > 6 { Category::ContinuousWithFlips } else { Category::MultiDiscrete };
+        assert_eq!(
+            prism.group.len(),
+            2 * n,
+            "prism {n}: D_{n} has {} elements",
+            2 * n
+        );
+        let expected = if n as u32 > 6 {
+            Category::ContinuousWithFlips
+        } else {
+            Category::MultiDiscrete
+        };
         assert_eq!(prism.category, expected, "prism {n}");
-        let pyr = analyze(&shapes::pyramid(n, 50.0, 100.0), &AnalysisOptions::default()).expect("pyramid");
+        let pyr = analyze(
+            &shapes::pyramid(n, 50.0, 100.0),
+            &AnalysisOptions::default(),
+        )
+        .expect("pyramid");
         assert_eq!(pyr.axes.len(), 1, "pyramid {n}: {:?}", pyr.axes);
         assert_eq!(pyr.axes[0].order, Some(n as u32), "pyramid {n}");
         assert_eq!(pyr.axes[0].continuous, n > 6, "pyramid {n}");
-        let expected = if n > 6 { Category::Continuous } else { Category::Discrete };
+        let expected = if n > 6 {
+            Category::Continuous
+        } else {
+            Category::Discrete
+        };
         assert_eq!(pyr.category, expected, "pyramid {n}");
-        assert!(pyr.axes[0].axis.z.abs() > (0.5f64).to_radians().cos(), "pyramid {n} axis {:?}", pyr.axes[0].axis);
+        assert!(
+            pyr.axes[0].axis.z.abs() > (0.5f64).to_radians().cos(),
+            "pyramid {n} axis {:?}",
+            pyr.axes[0].axis
+        );
     }
 }
 

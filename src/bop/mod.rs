@@ -52,12 +52,18 @@ pub fn object_id(path: &Path) -> Option<u32> {
 impl ModelsInfo {
     /// Reads a `models_info.json`; errors name the file.
     pub fn load(path: &Path) -> Result<ModelsInfo> {
-        let err = |m: String| Error::File { path: path.to_path_buf(), message: m };
+        let err = |m: String| Error::File {
+            path: path.to_path_buf(),
+            message: m,
+        };
         let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
-        let raw: BTreeMap<String, ObjectInfo> = serde_json::from_str(&text).map_err(|e| err(format!("not a BOP models_info.json: {e}")))?;
+        let raw: BTreeMap<String, ObjectInfo> = serde_json::from_str(&text)
+            .map_err(|e| err(format!("not a BOP models_info.json: {e}")))?;
         let mut objects = BTreeMap::new();
         for (k, v) in raw {
-            let id: u32 = k.parse().map_err(|_| err(format!("object key '{k}' is not an integer id")))?;
+            let id: u32 = k
+                .parse()
+                .map_err(|_| err(format!("object key '{k}' is not an integer id")))?;
             objects.insert(id, v);
         }
         Ok(ModelsInfo { objects })
@@ -65,12 +71,22 @@ impl ModelsInfo {
 
     /// Builds the file from analysis reports, with ids from the file names (`obj_NNNNNN`) or,
     /// failing that, 1-based positions in the (sorted) input order. Lengths are converted to mm.
-    pub fn from_reports(reports: &[(AnalyzeReport, (nalgebra::Point3<f64>, nalgebra::Point3<f64>))]) -> ModelsInfo {
+    pub fn from_reports(
+        reports: &[(
+            AnalyzeReport,
+            (nalgebra::Point3<f64>, nalgebra::Point3<f64>),
+        )],
+    ) -> ModelsInfo {
         let mut objects = BTreeMap::new();
         for (i, (r, (lo, hi))) in reports.iter().enumerate() {
             let id = object_id(Path::new(&r.source)).unwrap_or(i as u32 + 1);
             let s = r.unit.to_mm();
-            let disc: Vec<Vec<f64>> = r.bop.symmetries_discrete.iter().map(|m| m.to_vec()).collect();
+            let disc: Vec<Vec<f64>> = r
+                .bop
+                .symmetries_discrete
+                .iter()
+                .map(|m| m.to_vec())
+                .collect();
             objects.insert(
                 id,
                 ObjectInfo {
@@ -82,7 +98,8 @@ impl ModelsInfo {
                     size_y: (hi.y - lo.y) * s,
                     size_z: (hi.z - lo.z) * s,
                     symmetries_discrete: (!disc.is_empty()).then_some(disc),
-                    symmetries_continuous: (!r.bop.symmetries_continuous.is_empty()).then(|| r.bop.symmetries_continuous.clone()),
+                    symmetries_continuous: (!r.bop.symmetries_continuous.is_empty())
+                        .then(|| r.bop.symmetries_continuous.clone()),
                 },
             );
         }
@@ -95,7 +112,10 @@ impl ModelsInfo {
         let n = self.objects.len();
         for (i, (id, info)) in self.objects.iter().enumerate() {
             let v = serde_json::to_string(info).unwrap_or_else(|_| "{}".into());
-            out.push_str(&format!("  \"{id}\": {v}{}\n", if i + 1 < n { "," } else { "" }));
+            out.push_str(&format!(
+                "  \"{id}\": {v}{}\n",
+                if i + 1 < n { "," } else { "" }
+            ));
         }
         out.push_str("}\n");
         out
@@ -129,7 +149,12 @@ pub fn nearest_rotation(m: &Matrix3<f64>) -> Option<Rotation3<f64>> {
 
 /// The paper's category of a BOP annotation.
 pub fn category_of(info: &ObjectInfo) -> u8 {
-    let disc: Vec<UnitQuaternion<f64>> = info.symmetries_discrete.iter().flatten().filter_map(|m| rotation_of(m)).collect();
+    let disc: Vec<UnitQuaternion<f64>> = info
+        .symmetries_discrete
+        .iter()
+        .flatten()
+        .filter_map(|m| rotation_of(m))
+        .collect();
     let n_cont = info.symmetries_continuous.as_ref().map_or(0, |c| c.len());
     if n_cont >= 2 {
         return 3;
@@ -177,12 +202,28 @@ pub struct CompareRow {
 pub fn compare(found: &ModelsInfo, reference: &ModelsInfo) -> Vec<CompareRow> {
     let mut rows = Vec::new();
     for (id, f) in &found.objects {
-        let Some(r) = reference.objects.get(id) else { continue };
-        let fd: Vec<UnitQuaternion<f64>> = f.symmetries_discrete.iter().flatten().filter_map(|m| rotation_of(m)).collect();
-        let rd: Vec<UnitQuaternion<f64>> = r.symmetries_discrete.iter().flatten().filter_map(|m| rotation_of(m)).collect();
+        let Some(r) = reference.objects.get(id) else {
+            continue;
+        };
+        let fd: Vec<UnitQuaternion<f64>> = f
+            .symmetries_discrete
+            .iter()
+            .flatten()
+            .filter_map(|m| rotation_of(m))
+            .collect();
+        let rd: Vec<UnitQuaternion<f64>> = r
+            .symmetries_discrete
+            .iter()
+            .flatten()
+            .filter_map(|m| rotation_of(m))
+            .collect();
         let discrete_error_deg = (!rd.is_empty() && !fd.is_empty()).then(|| {
             rd.iter()
-                .map(|q| fd.iter().map(|p| q.angle_to(p)).fold(f64::INFINITY, f64::min))
+                .map(|q| {
+                    fd.iter()
+                        .map(|p| q.angle_to(p))
+                        .fold(f64::INFINITY, f64::min)
+                })
                 .fold(0.0, f64::max)
                 .to_degrees()
         });
@@ -191,7 +232,11 @@ pub fn compare(found: &ModelsInfo, reference: &ModelsInfo) -> Vec<CompareRow> {
         let rc: Vec<Vector3<f64>> = r.symmetries_continuous.iter().flatten().map(axis).collect();
         let continuous_axis_error_deg = (!rc.is_empty() && !fc.is_empty()).then(|| {
             rc.iter()
-                .map(|a| fc.iter().map(|b| a.dot(b).abs().min(1.0).acos()).fold(f64::INFINITY, f64::min))
+                .map(|a| {
+                    fc.iter()
+                        .map(|b| a.dot(b).abs().min(1.0).acos())
+                        .fold(f64::INFINITY, f64::min)
+                })
                 .fold(0.0, f64::max)
                 .to_degrees()
         });

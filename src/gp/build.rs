@@ -47,7 +47,10 @@ impl Default for GpOptions {
 
 /// Largest |v · (p − c)| over the samples: the object's extent along `v`.
 fn extent(samples: &[Point3<f64>], c: &Point3<f64>, v: &Vector3<f64>) -> f64 {
-    samples.iter().map(|p| (p - c).dot(v).abs()).fold(0.0, f64::max)
+    samples
+        .iter()
+        .map(|p| (p - c).dot(v).abs())
+        .fold(0.0, f64::max)
 }
 
 impl GroupedPrimitives {
@@ -67,7 +70,10 @@ impl GroupedPrimitives {
             Point3::from(sum / samples.len().max(1) as f64)
         } else {
             match (sym.category, sym.axes.first()) {
-                (Category::Continuous | Category::Discrete | Category::ContinuousWithFlips, Some(a)) => {
+                (
+                    Category::Continuous | Category::Discrete | Category::ContinuousWithFlips,
+                    Some(a),
+                ) => {
                     let d = sym.centroid - a.point;
                     a.point + a.axis.into_inner() * d.dot(&a.axis)
                 }
@@ -81,10 +87,16 @@ impl GroupedPrimitives {
         match (sym.category, axis0) {
             (Category::Spherical, _) => {}
             (Category::Continuous, Some(e)) => dirs.push(vec![e.into_inner()]),
-            (Category::ContinuousWithFlips, Some(e)) => dirs.push(vec![e.into_inner(), -e.into_inner()]),
+            (Category::ContinuousWithFlips, Some(e)) => {
+                dirs.push(vec![e.into_inner(), -e.into_inner()])
+            }
             (Category::Discrete, Some(e)) => {
                 let n = sym.axes[0].order.unwrap_or(2).max(2);
-                let base = if es6d { es6d_base(&e) } else { shape_base(&samples, &c, &e) };
+                let base = if es6d {
+                    es6d_base(&e)
+                } else {
+                    shape_base(&samples, &c, &e)
+                };
                 let gen = UnitQuaternion::from_axis_angle(&e, TAU / n as f64);
                 let mut aux = Vec::with_capacity(n as usize);
                 let mut b = base.into_inner();
@@ -99,7 +111,11 @@ impl GroupedPrimitives {
             (Category::MultiDiscrete, _) => {
                 // Primitives are the tips ±e of every axis; two tips share a group when a group
                 // element maps one onto the other (within 3°, the group is measured, not exact).
-                let tips: Vec<Vector3<f64>> = sym.axes.iter().flat_map(|a| [a.axis.into_inner(), -a.axis.into_inner()]).collect();
+                let tips: Vec<Vector3<f64>> = sym
+                    .axes
+                    .iter()
+                    .flat_map(|a| [a.axis.into_inner(), -a.axis.into_inner()])
+                    .collect();
                 let mut assigned = vec![false; tips.len()];
                 let cos_tol = 3f64.to_radians().cos();
                 for i in 0..tips.len() {
@@ -109,7 +125,12 @@ impl GroupedPrimitives {
                     assigned[i] = true;
                     let mut members = vec![tips[i]];
                     for j in (i + 1)..tips.len() {
-                        if !assigned[j] && sym.group.iter().any(|g| (g * tips[i]).dot(&tips[j]) > cos_tol) {
+                        if !assigned[j]
+                            && sym
+                                .group
+                                .iter()
+                                .any(|g| (g * tips[i]).dot(&tips[j]) > cos_tol)
+                        {
                             assigned[j] = true;
                             members.push(tips[j]);
                         }
@@ -122,13 +143,22 @@ impl GroupedPrimitives {
                 let axes: Vec<Vector3<f64>> = if es6d {
                     vec![Vector3::x(), Vector3::y(), Vector3::z()]
                 } else {
-                    let pa = mesh.sample_surface(4000, 0x51).principal_axes(&sym.centroid);
-                    pa.axes.iter().rev().map(|a| skew_sign(&samples, &c, &a.into_inner())).collect()
+                    let pa = mesh
+                        .sample_surface(4000, 0x51)
+                        .principal_axes(&sym.centroid);
+                    pa.axes
+                        .iter()
+                        .rev()
+                        .map(|a| skew_sign(&samples, &c, &a.into_inner()))
+                        .collect()
                 };
-                let mut groups: Vec<(f64, Vector3<f64>)> = axes.iter().map(|a| (extent(&samples, &c, a), *a)).collect();
+                let mut groups: Vec<(f64, Vector3<f64>)> =
+                    axes.iter().map(|a| (extent(&samples, &c, a), *a)).collect();
                 if es6d || opts.trim_asymmetric {
                     // drop the axis of smallest extent, keep the others in their order
-                    if let Some(imin) = (0..groups.len()).min_by(|&i, &j| groups[i].0.total_cmp(&groups[j].0)) {
+                    if let Some(imin) =
+                        (0..groups.len()).min_by(|&i, &j| groups[i].0.total_cmp(&groups[j].0))
+                    {
                         groups.remove(imin);
                     }
                 }
@@ -143,17 +173,30 @@ impl GroupedPrimitives {
             .iter()
             .enumerate()
             .map(|(gi, g)| {
-                let f = aux_factor.iter().find(|(i, _)| *i == gi).map(|&(_, f)| f).unwrap_or(1.0);
+                let f = aux_factor
+                    .iter()
+                    .find(|(i, _)| *i == gi)
+                    .map(|&(_, f)| f)
+                    .unwrap_or(1.0);
                 // One extent per group keeps the group exactly symmetric.
-                let ext = g.iter().map(|v| extent(&samples, &c, v)).fold(0.0, f64::max);
+                let ext = g
+                    .iter()
+                    .map(|v| extent(&samples, &c, v))
+                    .fold(0.0, f64::max);
                 g.iter().map(|v| v * f * (f * ext)).collect::<Vec<_>>()
             })
             .collect();
         if !es6d {
             // Paper style: auxiliary points at the full extent (the f·f above is 1).
         } else {
-            let longest = groups.iter().flatten().map(|v| v.norm()).fold(0.0, f64::max);
-            let radius = opts.radius.unwrap_or_else(|| mesh.bounding_box_diagonal() / 2.0);
+            let longest = groups
+                .iter()
+                .flatten()
+                .map(|v| v.norm())
+                .fold(0.0, f64::max);
+            let radius = opts
+                .radius
+                .unwrap_or_else(|| mesh.bounding_box_diagonal() / 2.0);
             if longest > 0.0 {
                 for g in groups.iter_mut() {
                     for v in g.iter_mut() {
@@ -163,9 +206,17 @@ impl GroupedPrimitives {
             }
         }
         let mut out = vec![vec![c]];
-        out.extend(groups.into_iter().map(|g| g.into_iter().map(|v| c + v).collect()));
+        out.extend(
+            groups
+                .into_iter()
+                .map(|g| g.into_iter().map(|v| c + v).collect()),
+        );
         GroupedPrimitives {
-            metric: if sym.category == Category::Discrete { GpMetric::Mgpd } else { GpMetric::Agpd },
+            metric: if sym.category == Category::Discrete {
+                GpMetric::Mgpd
+            } else {
+                GpMetric::Agpd
+            },
             groups: out,
         }
     }
@@ -176,12 +227,18 @@ impl GroupedPrimitives {
 fn es6d_base(e: &Unit<Vector3<f64>>) -> Unit<Vector3<f64>> {
     let x = Vector3::x();
     let pv = x - e.into_inner() * e.dot(&x);
-    Unit::try_new(pv, 1e-6).unwrap_or_else(|| Unit::new_normalize(Vector3::y() - e.into_inner() * e.dot(&Vector3::y())))
+    Unit::try_new(pv, 1e-6).unwrap_or_else(|| {
+        Unit::new_normalize(Vector3::y() - e.into_inner() * e.dot(&Vector3::y()))
+    })
 }
 
 /// An orientation-independent base perpendicular to `e`: towards the surface sample farthest
 /// from the axis, so the auxiliary points follow the object's own shape.
-fn shape_base(samples: &[Point3<f64>], c: &Point3<f64>, e: &Unit<Vector3<f64>>) -> Unit<Vector3<f64>> {
+fn shape_base(
+    samples: &[Point3<f64>],
+    c: &Point3<f64>,
+    e: &Unit<Vector3<f64>>,
+) -> Unit<Vector3<f64>> {
     let mut best = Vector3::zeros();
     let mut best_r = -1.0;
     for p in samples {

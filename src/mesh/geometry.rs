@@ -39,7 +39,10 @@ impl Mesh {
                 }
                 pts.truncate(n);
             }
-            return SurfaceSamples { points: pts, normals: Vec::new() };
+            return SurfaceSamples {
+                points: pts,
+                normals: Vec::new(),
+            };
         }
         let mut cumulative = Vec::with_capacity(self.faces.len());
         let mut total = 0.0;
@@ -52,13 +55,20 @@ impl Mesh {
         let mut normals = Vec::with_capacity(n);
         for _ in 0..n {
             let u: f64 = rng.random::<f64>() * total;
-            let idx = cumulative.partition_point(|&c| c < u).min(self.faces.len() - 1);
+            let idx = cumulative
+                .partition_point(|&c| c < u)
+                .min(self.faces.len() - 1);
             let [a, b, c] = self.triangle(&self.faces[idx]);
             let r1: f64 = rng.random::<f64>().sqrt();
             let r2: f64 = rng.random();
             let p = a.coords * (1.0 - r1) + b.coords * (r1 * (1.0 - r2)) + c.coords * (r1 * r2);
             points.push(Point3::from(p));
-            normals.push((b - a).cross(&(c - a)).try_normalize(0.0).unwrap_or_else(Vector3::z));
+            normals.push(
+                (b - a)
+                    .cross(&(c - a))
+                    .try_normalize(0.0)
+                    .unwrap_or_else(Vector3::z),
+            );
         }
         SurfaceSamples { points, normals }
     }
@@ -95,7 +105,10 @@ impl Mesh {
     pub fn centroid(&self) -> (Point3<f64>, CentroidKind) {
         if self.is_point_cloud() {
             let sum: Vector3<f64> = self.vertices.iter().map(|v| v.coords).sum();
-            return (Point3::from(sum / self.vertices.len() as f64), CentroidKind::PointMean);
+            return (
+                Point3::from(sum / self.vertices.len() as f64),
+                CentroidKind::PointMean,
+            );
         }
         // Work relative to a vertex to keep the volume integral well conditioned.
         let o = self.vertices[0].coords;
@@ -189,8 +202,6 @@ pub enum CentroidKind {
     PointMean,
 }
 
-
-
 impl SurfaceSamples {
     /// Principal axes of the samples about `center` (eigenvectors of the covariance).
     pub fn principal_axes(&self, center: &Point3<f64>) -> PrincipalAxes {
@@ -203,13 +214,27 @@ impl SurfaceSamples {
         let eig = SymmetricEigen::new(cov);
         let mut idx = [0usize, 1, 2];
         idx.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
-        let col = |i: usize| Vector3::new(eig.eigenvectors[(0, i)], eig.eigenvectors[(1, i)], eig.eigenvectors[(2, i)]);
+        let col = |i: usize| {
+            Vector3::new(
+                eig.eigenvectors[(0, i)],
+                eig.eigenvectors[(1, i)],
+                eig.eigenvectors[(2, i)],
+            )
+        };
         let a0 = col(idx[0]);
         let a1 = col(idx[1]);
         let a2 = a0.cross(&a1);
         PrincipalAxes {
-            variances: [eig.eigenvalues[idx[0]], eig.eigenvalues[idx[1]], eig.eigenvalues[idx[2]]],
-            axes: [Unit::new_normalize(a0), Unit::new_normalize(a1), Unit::new_normalize(a2)],
+            variances: [
+                eig.eigenvalues[idx[0]],
+                eig.eigenvalues[idx[1]],
+                eig.eigenvalues[idx[2]],
+            ],
+            axes: [
+                Unit::new_normalize(a0),
+                Unit::new_normalize(a1),
+                Unit::new_normalize(a2),
+            ],
         }
     }
 }

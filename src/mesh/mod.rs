@@ -120,7 +120,11 @@ impl Mesh {
         if self.vertices.is_empty() {
             return fail(MeshProblem::NoVertices);
         }
-        if let Some(vertex) = self.vertices.iter().position(|v| !v.coords.iter().all(|c| c.is_finite())) {
+        if let Some(vertex) = self
+            .vertices
+            .iter()
+            .position(|v| !v.coords.iter().all(|c| c.is_finite()))
+        {
             return fail(MeshProblem::NonFinite { vertex });
         }
         let n = self.vertices.len();

@@ -76,7 +76,11 @@ pub fn cuboid(a: f64, b: f64, c: f64, div: usize) -> Mesh {
     // For each face: normal axis i, sign s; the other two axes j, k span the face (j × k = s·e_i).
     for i in 0..3 {
         for s in [1.0f64, -1.0] {
-            let (j, k) = if s > 0.0 { ((i + 1) % 3, (i + 2) % 3) } else { ((i + 2) % 3, (i + 1) % 3) };
+            let (j, k) = if s > 0.0 {
+                ((i + 1) % 3, (i + 2) % 3)
+            } else {
+                ((i + 2) % 3, (i + 1) % 3)
+            };
             let start = v.len() as u32;
             for u in 0..=div {
                 for w in 0..=div {
@@ -103,16 +107,43 @@ pub fn cuboid(a: f64, b: f64, c: f64, div: usize) -> Mesh {
 pub fn icosphere(radius: f64, subdivisions: usize) -> Mesh {
     let t = (1.0 + 5f64.sqrt()) / 2.0;
     let mut v: Vec<Vector3<f64>> = [
-        (-1.0, t, 0.0), (1.0, t, 0.0), (-1.0, -t, 0.0), (1.0, -t, 0.0),
-        (0.0, -1.0, t), (0.0, 1.0, t), (0.0, -1.0, -t), (0.0, 1.0, -t),
-        (t, 0.0, -1.0), (t, 0.0, 1.0), (-t, 0.0, -1.0), (-t, 0.0, 1.0),
+        (-1.0, t, 0.0),
+        (1.0, t, 0.0),
+        (-1.0, -t, 0.0),
+        (1.0, -t, 0.0),
+        (0.0, -1.0, t),
+        (0.0, 1.0, t),
+        (0.0, -1.0, -t),
+        (0.0, 1.0, -t),
+        (t, 0.0, -1.0),
+        (t, 0.0, 1.0),
+        (-t, 0.0, -1.0),
+        (-t, 0.0, 1.0),
     ]
     .iter()
     .map(|&(x, y, z)| Vector3::new(x, y, z).normalize())
     .collect();
     let mut f: Vec<[u32; 3]> = vec![
-        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
-        [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9], [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
     ];
     for _ in 0..subdivisions {
         let mut mid = std::collections::HashMap::new();
@@ -132,14 +163,21 @@ pub fn icosphere(radius: f64, subdivisions: usize) -> Mesh {
         }
         f = next;
     }
-    mesh("sphere", v.into_iter().map(|p| Point3::from(p * radius)).collect(), f)
+    mesh(
+        "sphere",
+        v.into_iter().map(|p| Point3::from(p * radius)).collect(),
+        f,
+    )
 }
 
 /// An asymmetric shape: an L-shaped block with a off-centre bump (no proper symmetry).
 pub fn asymmetric() -> Mesh {
     let mut parts = vec![
         (Vector3::new(0.0, 0.0, 0.0), Vector3::new(0.6, 0.25, 0.2)),
-        (Vector3::new(-0.45, 0.45, 0.0), Vector3::new(0.15, 0.35, 0.2)),
+        (
+            Vector3::new(-0.45, 0.45, 0.0),
+            Vector3::new(0.15, 0.35, 0.2),
+        ),
         (Vector3::new(0.3, -0.05, 0.3), Vector3::new(0.12, 0.1, 0.1)),
     ];
     let mut v = Vec::new();

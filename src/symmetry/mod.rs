@@ -7,13 +7,14 @@
 //!   with membership and distance queries, as the landscape validation needs them.
 
 mod category;
-mod search;
 pub mod refine;
+mod search;
 mod set;
 pub mod test;
 
-
 pub use category::Category;
-pub use search::{analyze, close_group, AnalysisOptions, SymmetryAnalysis, SymmetryAxis, SymmetryCriteria};
+pub use search::{
+    analyze, close_group, AnalysisOptions, SymmetryAnalysis, SymmetryAxis, SymmetryCriteria,
+};
 pub use set::SymmetrySet;
 pub use test::{SymmetryTest, TestStats};

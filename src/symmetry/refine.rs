@@ -13,17 +13,35 @@ pub struct AxisLine {
 
 /// Two unit vectors perpendicular to `e` and to each other (deterministic).
 pub fn perpendicular_basis(e: &Unit<Vector3<f64>>) -> (Unit<Vector3<f64>>, Unit<Vector3<f64>>) {
-    let helper = if e.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+    let helper = if e.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
     let u = Unit::new_normalize(helper - e.into_inner() * e.dot(&helper));
     let v = Unit::new_normalize(e.cross(&u));
     (u, v)
 }
 
 /// Score of an axis line: mean over `angles_rad` of the truncated mean distance.
-pub fn line_score(test: &SymmetryTest, line: &AxisLine, angles_rad: &[f64], n_probe: usize, cap: f64) -> f64 {
+pub fn line_score(
+    test: &SymmetryTest,
+    line: &AxisLine,
+    angles_rad: &[f64],
+    n_probe: usize,
+    cap: f64,
+) -> f64 {
     angles_rad
         .iter()
-        .map(|&a| test.truncated_mean(&UnitQuaternion::from_axis_angle(&line.dir, a), &line.offset, n_probe, cap, f64::INFINITY))
+        .map(|&a| {
+            test.truncated_mean(
+                &UnitQuaternion::from_axis_angle(&line.dir, a),
+                &line.offset,
+                n_probe,
+                cap,
+                f64::INFINITY,
+            )
+        })
         .sum::<f64>()
         / angles_rad.len().max(1) as f64
 }
@@ -43,7 +61,9 @@ pub fn refine_line(
     let (u, v) = perpendicular_basis(&start.dir);
     let dim = if move_offset { 4 } else { 2 };
     let make = |x: &[f64]| -> AxisLine {
-        let dir = Unit::new_normalize(start.dir.into_inner() + u.into_inner() * x[0] + v.into_inner() * x[1]);
+        let dir = Unit::new_normalize(
+            start.dir.into_inner() + u.into_inner() * x[0] + v.into_inner() * x[1],
+        );
         let mut offset = start.offset;
         if move_offset {
             offset += u.into_inner() * x[2] + v.into_inner() * x[3];
@@ -70,9 +90,15 @@ pub fn refine_line(
         if spread.abs() < 1e-7 {
             break;
         }
-        let centroid: Vec<f64> = (0..dim).map(|k| simplex[..dim].iter().map(|p| p[k]).sum::<f64>() / dim as f64).collect();
+        let centroid: Vec<f64> = (0..dim)
+            .map(|k| simplex[..dim].iter().map(|p| p[k]).sum::<f64>() / dim as f64)
+            .collect();
         let worst = simplex[dim].clone();
-        let along = |t: f64| -> Vec<f64> { (0..dim).map(|k| centroid[k] + t * (worst[k] - centroid[k])).collect() };
+        let along = |t: f64| -> Vec<f64> {
+            (0..dim)
+                .map(|k| centroid[k] + t * (worst[k] - centroid[k]))
+                .collect()
+        };
         let xr = along(-1.0);
         let fr = f(&xr);
         if fr < values[0] {
@@ -97,12 +123,18 @@ pub fn refine_line(
             } else {
                 let best = simplex[0].clone();
                 for i in 1..=dim {
-                    simplex[i] = (0..dim).map(|k| best[k] + 0.5 * (simplex[i][k] - best[k])).collect();
+                    simplex[i] = (0..dim)
+                        .map(|k| best[k] + 0.5 * (simplex[i][k] - best[k]))
+                        .collect();
                     values[i] = f(&simplex[i]);
                 }
             }
         }
     }
-    let (best_i, best_v) = values.iter().enumerate().fold((0, f64::INFINITY), |acc, (i, &v)| if v < acc.1 { (i, v) } else { acc });
+    let (best_i, best_v) =
+        values.iter().enumerate().fold(
+            (0, f64::INFINITY),
+            |acc, (i, &v)| if v < acc.1 { (i, v) } else { acc },
+        );
     (make(&simplex[best_i]), best_v)
 }

@@ -75,7 +75,10 @@ impl SymmetryCriteria {
         let hi = 0.04f64.max(lo);
         let inner = s.within(lo);
         let outer = s.within(hi);
-        s.median <= (self.max_median_over_floor * floor).max(self.min_median).max(0.5 * abs_floor)
+        s.median
+            <= (self.max_median_over_floor * floor)
+                .max(self.min_median)
+                .max(0.5 * abs_floor)
             && (outer - inner) <= self.max_moderate_share
             && outer >= self.min_within_4pct
             && 1.0 - s.within(self.far) <= self.max_far_share
@@ -86,7 +89,10 @@ impl SymmetryCriteria {
     /// accepted; features are still bounded by `min_within_4pct`).
     pub fn passes_continuous(&self, s: &TestStats, floor: f64, abs_floor: f64) -> bool {
         let hi = 0.04f64.max(abs_floor);
-        s.median <= (self.continuous_max_median_over_floor * floor).max(self.min_median).max(0.5 * abs_floor)
+        s.median
+            <= (self.continuous_max_median_over_floor * floor)
+                .max(self.min_median)
+                .max(0.5 * abs_floor)
             && s.within(hi) >= self.continuous_min_within_4pct
             && 1.0 - s.within(self.far) <= self.max_far_share
     }
@@ -177,28 +183,52 @@ struct Detection {
 /// Finds every rotational symmetry of `mesh`, its category and its symmetry set.
 pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> {
     if opts.max_order < 2 || opts.rho < 1 {
-        return Err(Error::InvalidOption("max_order must be ≥ 2 and rho ≥ 1".into()));
+        return Err(Error::InvalidOption(
+            "max_order must be ≥ 2 and rho ≥ 1".into(),
+        ));
     }
     let (centroid, centroid_kind) = mesh.centroid();
     let diameter = mesh.diameter();
     if !(diameter > 0.0) {
-        return Err(Error::mesh(&mesh.source, crate::error::MeshProblem::ZeroExtent));
+        return Err(Error::mesh(
+            &mesh.source,
+            crate::error::MeshProblem::ZeroExtent,
+        ));
     }
     let debug = std::env::var("GPSYM_DEBUG").is_ok();
     let t0 = std::time::Instant::now();
-    let test = SymmetryTest::new(mesh, centroid, diameter, opts.n_target, opts.n_probe, opts.seed);
+    let test = SymmetryTest::new(
+        mesh,
+        centroid,
+        diameter,
+        opts.n_target,
+        opts.n_probe,
+        opts.seed,
+    );
     if debug {
         eprintln!("timing: test built {:?}", t0.elapsed());
     }
-    let mm_per_unit = opts.mm_per_unit.unwrap_or(if diameter > 5.0 { 1.0 } else { 1000.0 });
+    let mm_per_unit = opts
+        .mm_per_unit
+        .unwrap_or(if diameter > 5.0 { 1.0 } else { 1000.0 });
     let abs_floor = opts.abs_floor_mm / (diameter * mm_per_unit);
-    let ctx = Ctx { test: &test, opts, abs_floor };
+    let ctx = Ctx {
+        test: &test,
+        opts,
+        abs_floor,
+    };
 
     // Spherical: generic rotations about generic axes all pass.
-    let generic: Vec<UnitQuaternion<f64>> = [(0.3, 0.5, 0.8, 1.1), (-0.7, 0.2, 0.4, 2.3), (0.1, -0.9, 0.3, 0.7)]
-        .iter()
-        .map(|&(x, y, z, a)| UnitQuaternion::from_axis_angle(&Unit::new_normalize(Vector3::new(x, y, z)), a))
-        .collect();
+    let generic: Vec<UnitQuaternion<f64>> = [
+        (0.3, 0.5, 0.8, 1.1),
+        (-0.7, 0.2, 0.4, 2.3),
+        (0.1, -0.9, 0.3, 0.7),
+    ]
+    .iter()
+    .map(|&(x, y, z, a)| {
+        UnitQuaternion::from_axis_angle(&Unit::new_normalize(Vector3::new(x, y, z)), a)
+    })
+    .collect();
     if generic.iter().all(|r| ctx.passes(r, &Vector3::zeros())) {
         return Ok(SymmetryAnalysis {
             centroid,
@@ -217,7 +247,9 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
         });
     }
 
-    let pa = mesh.sample_surface(opts.n_probe, opts.seed ^ 0x51).principal_axes(&centroid);
+    let pa = mesh
+        .sample_surface(opts.n_probe, opts.seed ^ 0x51)
+        .principal_axes(&centroid);
     if debug {
         eprintln!("timing: sphere check {:?}", t0.elapsed());
     }
@@ -229,7 +261,10 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
     // Axis lines of several axes must meet in one point: the centroid. A lone axis keeps its
     // refined position.
     let detections: Vec<Detection> = if n_lines == 1 {
-        detections.into_iter().filter_map(|d| ctx.refine_offset(d)).collect()
+        detections
+            .into_iter()
+            .filter_map(|d| ctx.refine_offset(d))
+            .collect()
     } else {
         detections
     };
@@ -261,10 +296,18 @@ impl Ctx<'_> {
 
     fn passes(&self, r: &UnitQuaternion<f64>, offset: &Vector3<f64>) -> bool {
         // Cheap rejection first: a clear non-symmetry needs only a few hundred probe points.
-        if self.test.truncated_mean(r, offset, 400, REFINE_CAP, 2.0 * REFINED_MAX) > 1.5 * REFINED_MAX {
+        if self
+            .test
+            .truncated_mean(r, offset, 400, REFINE_CAP, 2.0 * REFINED_MAX)
+            > 1.5 * REFINED_MAX
+        {
             return false;
         }
-        self.opts.criteria.passes(&self.stats(r, offset), self.test.noise_floor, self.abs_floor)
+        self.opts.criteria.passes(
+            &self.stats(r, offset),
+            self.test.noise_floor,
+            self.abs_floor,
+        )
     }
 
     fn rot(line: &AxisLine, angle: f64) -> UnitQuaternion<f64> {
@@ -287,14 +330,17 @@ impl Ctx<'_> {
         // a symmetry from a near miss. Higher orders are decided on the refined line.
         let all_orders: Vec<u32> = (2..=self.opts.max_order.min(6)).collect();
         let mut candidates: Vec<(Unit<Vector3<f64>>, Vec<u32>)> = Vec::new();
-        let cone = |e: &Unit<Vector3<f64>>, orders: &[u32], out: &mut Vec<(Unit<Vector3<f64>>, Vec<u32>)>| {
+        let cone = |e: &Unit<Vector3<f64>>,
+                    orders: &[u32],
+                    out: &mut Vec<(Unit<Vector3<f64>>, Vec<u32>)>| {
             out.push((*e, orders.to_vec()));
             let (u, w) = perpendicular_basis(e);
             for ring in [0.05f64, 0.10, 0.15] {
                 let n = (ring * 60.0) as usize;
                 for k in 0..n {
                     let phi = TAU * k as f64 / n as f64;
-                    let d = e.into_inner() + (u.into_inner() * phi.cos() + w.into_inner() * phi.sin()) * ring;
+                    let d = e.into_inner()
+                        + (u.into_inner() * phi.cos() + w.into_inner() * phi.sin()) * ring;
                     out.push((Unit::new_normalize(d), orders.to_vec()));
                 }
             }
@@ -303,12 +349,18 @@ impl Ctx<'_> {
             let (u, w) = perpendicular_basis(e);
             for k in 0..360 {
                 let phi = PI * k as f64 / 360.0;
-                out.push((Unit::new_normalize(u.into_inner() * phi.cos() + w.into_inner() * phi.sin()), vec![2]));
+                out.push((
+                    Unit::new_normalize(u.into_inner() * phi.cos() + w.into_inner() * phi.sin()),
+                    vec![2],
+                ));
             }
         };
         match (deg01, deg12) {
             (true, true) => {
-                for d in crate::so3::fibonacci_sphere(6000).into_iter().filter(|d| d.z > 0.0 || (d.z == 0.0 && d.y >= 0.0)) {
+                for d in crate::so3::fibonacci_sphere(6000)
+                    .into_iter()
+                    .filter(|d| d.z > 0.0 || (d.z == 0.0 && d.y >= 0.0))
+                {
                     candidates.push((Unit::new_normalize(d), vec![2, 3, 4, 5, 6]));
                 }
                 for a in &pa.axes {
@@ -333,17 +385,35 @@ impl Ctx<'_> {
         let screened: Vec<(Unit<Vector3<f64>>, f64, u32)> = candidates
             .par_iter()
             .filter_map(|(dir, orders)| {
-                let line = AxisLine { dir: *dir, offset: Vector3::zeros() };
+                let line = AxisLine {
+                    dir: *dir,
+                    offset: Vector3::zeros(),
+                };
                 let best = orders
                     .iter()
                     .map(|&n| -> (f64, u32) {
                         let r = Self::rot(&line, TAU / n as f64);
                         // Two stages: most candidates are rejected on a couple of dozen points.
-                        let quick = self.test.truncated_mean(&r, &line.offset, 48, SCREEN_CAP, 1.25 * SCREEN_MAX);
+                        let quick = self.test.truncated_mean(
+                            &r,
+                            &line.offset,
+                            48,
+                            SCREEN_CAP,
+                            1.25 * SCREEN_MAX,
+                        );
                         if quick > 1.25 * SCREEN_MAX {
                             return (f64::INFINITY, n);
                         }
-                        (self.test.truncated_mean(&r, &line.offset, SCREEN_PROBES, SCREEN_CAP, SCREEN_MAX), n)
+                        (
+                            self.test.truncated_mean(
+                                &r,
+                                &line.offset,
+                                SCREEN_PROBES,
+                                SCREEN_CAP,
+                                SCREEN_MAX,
+                            ),
+                            n,
+                        )
                     })
                     .fold((f64::INFINITY, 0), |a, b| if b.0 < a.0 { b } else { a });
                 (best.0 < SCREEN_MAX).then_some((*dir, best.0, best.1))
@@ -351,7 +421,12 @@ impl Ctx<'_> {
             .collect();
         if std::env::var("GPSYM_DEBUG").is_ok() {
             eprintln!("timing: screened in {:?}", t_search.elapsed());
-            eprintln!("variances {:?} deg01 {deg01} deg12 {deg12} candidates {} screened {}", v, candidates.len(), screened.len());
+            eprintln!(
+                "variances {:?} deg01 {deg01} deg12 {deg12} candidates {} screened {}",
+                v,
+                candidates.len(),
+                screened.len()
+            );
         }
         // Cluster unsigned directions (best first), then refine and decide each cluster.
         let mut order: Vec<usize> = (0..screened.len()).collect();
@@ -359,7 +434,10 @@ impl Ctx<'_> {
         let mut seeds: Vec<(Unit<Vector3<f64>>, u32)> = Vec::new();
         for i in order {
             let d = screened[i].0;
-            if seeds.iter().all(|s| s.0.dot(&d).abs() < (8f64).to_radians().cos()) {
+            if seeds
+                .iter()
+                .all(|s| s.0.dot(&d).abs() < (8f64).to_radians().cos())
+            {
                 seeds.push((d, screened[i].2));
                 if seeds.len() == MAX_SEEDS {
                     break;
@@ -375,10 +453,27 @@ impl Ctx<'_> {
             _ => None,
         };
         if let Some(e) = unique {
-            if seeds.iter().all(|s| s.0.dot(&e).abs() < (8f64).to_radians().cos()) {
-                let line = AxisLine { dir: e, offset: Vector3::zeros() };
+            if seeds
+                .iter()
+                .all(|s| s.0.dot(&e).abs() < (8f64).to_radians().cos())
+            {
+                let line = AxisLine {
+                    dir: e,
+                    offset: Vector3::zeros(),
+                };
                 let best = (2..=self.opts.max_order)
-                    .map(|n| (self.test.truncated_mean(&Self::rot(&line, TAU / n as f64), &line.offset, SCREEN_PROBES, SCREEN_CAP, SCREEN_MAX), n))
+                    .map(|n| {
+                        (
+                            self.test.truncated_mean(
+                                &Self::rot(&line, TAU / n as f64),
+                                &line.offset,
+                                SCREEN_PROBES,
+                                SCREEN_CAP,
+                                SCREEN_MAX,
+                            ),
+                            n,
+                        )
+                    })
                     .fold((f64::INFINITY, 2), |a, b| if b.0 < a.0 { b } else { a });
                 if best.0 < SCREEN_MAX {
                     seeds.insert(0, (e, best.1));
@@ -391,9 +486,16 @@ impl Ctx<'_> {
             let todo: Vec<(Unit<Vector3<f64>>, u32)> = chunk
                 .iter()
                 .copied()
-                .filter(|(d, _)| out.iter().all(|o| o.line.dir.dot(d).abs() < (8f64).to_radians().cos()))
+                .filter(|(d, _)| {
+                    out.iter()
+                        .all(|o| o.line.dir.dot(d).abs() < (8f64).to_radians().cos())
+                })
                 .collect();
-            out.extend(todo.par_iter().filter_map(|&(d, n)| self.redetect(d, n)).collect::<Vec<_>>());
+            out.extend(
+                todo.par_iter()
+                    .filter_map(|&(d, n)| self.redetect(d, n))
+                    .collect::<Vec<_>>(),
+            );
         }
         if std::env::var("GPSYM_DEBUG").is_ok() {
             eprintln!("timing: redetected in {:?}", t_search.elapsed());
@@ -402,7 +504,10 @@ impl Ctx<'_> {
         out.sort_by(|a, b| a.residual.total_cmp(&b.residual));
         let mut unique: Vec<Detection> = Vec::new();
         for d in out {
-            if unique.iter().all(|u| u.line.dir.dot(&d.line.dir).abs() < (3f64).to_radians().cos()) {
+            if unique
+                .iter()
+                .all(|u| u.line.dir.dot(&d.line.dir).abs() < (3f64).to_radians().cos())
+            {
                 unique.push(d);
             }
         }
@@ -411,7 +516,10 @@ impl Ctx<'_> {
 
     /// Refines an axis direction (screened best at order `screen_order`) and decides its order.
     fn redetect(&self, dir: Unit<Vector3<f64>>, screen_order: u32) -> Option<Detection> {
-        let start = AxisLine { dir, offset: Vector3::zeros() };
+        let start = AxisLine {
+            dir,
+            offset: Vector3::zeros(),
+        };
         let mut angle_set = self.refinement_angles(&start);
         let seed_angle = TAU / screen_order.max(2) as f64;
         if !angle_set.iter().any(|a| (a - seed_angle).abs() < 1e-9) {
@@ -419,18 +527,35 @@ impl Ctx<'_> {
         }
         // A seed that only passed at a small angle (order > 6) is refined on that angle alone.
         // Cheap gate: the seed must improve to a plausible score on a small probe set first.
-        let (coarse, coarse_score) = refine_line(self.test, start, &angle_set, false, 300, REFINE_CAP, 0.02);
+        let (coarse, coarse_score) =
+            refine_line(self.test, start, &angle_set, false, 300, REFINE_CAP, 0.02);
         if coarse_score > 2.0 * REFINED_MAX {
             return None;
         }
-        let (line, score) = refine_line(self.test, coarse, &angle_set, false, REFINE_PROBES, REFINE_CAP, 0.005);
+        let (line, score) = refine_line(
+            self.test,
+            coarse,
+            &angle_set,
+            false,
+            REFINE_PROBES,
+            REFINE_CAP,
+            0.005,
+        );
         if std::env::var("GPSYM_DEBUG").is_ok() {
-            eprintln!("redetect {:?} angles {:?} refined {:?} score {score}", dir.as_ref(), angle_set, line.dir.as_ref());
+            eprintln!(
+                "redetect {:?} angles {:?} refined {:?} score {score}",
+                dir.as_ref(),
+                angle_set,
+                line.dir.as_ref()
+            );
         }
         if score > 2.0 * REFINED_MAX {
             return None;
         }
-        let line = AxisLine { dir: canonical(line.dir), offset: line.offset };
+        let line = AxisLine {
+            dir: canonical(line.dir),
+            offset: line.offset,
+        };
         if score <= REFINED_MAX {
             if let Some(d) = self.decide_order(line) {
                 return Some(d);
@@ -450,16 +575,29 @@ impl Ctx<'_> {
             for _ in 0..4 {
                 let mut o = Vector3::zeros();
                 for &a in &angles_for_offset {
-                    o += self.test.offset_step(&line.dir, &line.offset, a, REFINE_PROBES, 0.02);
+                    o += self
+                        .test
+                        .offset_step(&line.dir, &line.offset, a, REFINE_PROBES, 0.02);
                 }
                 line.offset = o / angles_for_offset.len() as f64;
             }
             if round == 0 {
-                let (l, _) = refine_line(self.test, line, angles, false, REFINE_PROBES, REFINE_CAP, 0.003);
+                let (l, _) = refine_line(
+                    self.test,
+                    line,
+                    angles,
+                    false,
+                    REFINE_PROBES,
+                    REFINE_CAP,
+                    0.003,
+                );
                 line = l;
             }
         }
-        AxisLine { dir: canonical(line.dir), offset: line.offset }
+        AxisLine {
+            dir: canonical(line.dir),
+            offset: line.offset,
+        }
     }
 
     /// Final refinement of a lone axis: the line may move off the centroid.
@@ -477,14 +615,27 @@ impl Ctx<'_> {
     fn refinement_angles(&self, line: &AxisLine) -> Vec<f64> {
         let screen = |n: u32| {
             let a = TAU / n as f64;
-            self.test.truncated_mean(&Self::rot(line, a), &line.offset, SCREEN_PROBES, SCREEN_CAP, SCREEN_MAX) < SCREEN_MAX
+            self.test.truncated_mean(
+                &Self::rot(line, a),
+                &line.offset,
+                SCREEN_PROBES,
+                SCREEN_CAP,
+                SCREEN_MAX,
+            ) < SCREEN_MAX
         };
-        let large: Vec<f64> = [2u32, 3, 4].iter().filter(|&&n| screen(n)).map(|&n| TAU / n as f64).collect();
+        let large: Vec<f64> = [2u32, 3, 4]
+            .iter()
+            .filter(|&&n| screen(n))
+            .map(|&n| TAU / n as f64)
+            .collect();
         if !large.is_empty() {
             return large;
         }
         // Small angles move little and pass any loose screen: only orders up to 6 guide refinement.
-        (5..=6).find(|&n| screen(n)).map(|n| vec![TAU / n as f64]).unwrap_or_default()
+        (5..=6)
+            .find(|&n| screen(n))
+            .map(|n| vec![TAU / n as f64])
+            .unwrap_or_default()
     }
 
     /// The order of a refined line: the passing orders, the continuous test, and closure (every
@@ -498,32 +649,70 @@ impl Ctx<'_> {
         let residual_at = |a: f64| self.stats(&Self::rot(&line, a), &line.offset).mean;
         // Continuous first: a surface of revolution (slippage) that also lands on itself at
         // generic angles. Point clouds have no normals: every generic angle must pass the strict test.
-        let generic = [137.507_764f64.to_radians(), 1.0, TAU / (2 * max + 1) as f64, 0.3];
-        let continuous = match self.test.slip_share(&line.dir, &line.offset, crit.slip_angle_deg.to_radians()) {
-            Some(slip) => {
-                slip <= crit.max_slip_share
-                    && generic.iter().all(|&a| crit.passes_continuous(&self.stats(&Self::rot(&line, a), &line.offset), self.test.noise_floor, self.abs_floor))
-            }
-            None => generic.iter().all(|&a| self.passes(&Self::rot(&line, a), &line.offset)),
-        };
+        let generic = [
+            137.507_764f64.to_radians(),
+            1.0,
+            TAU / (2 * max + 1) as f64,
+            0.3,
+        ];
+        let continuous =
+            match self
+                .test
+                .slip_share(&line.dir, &line.offset, crit.slip_angle_deg.to_radians())
+            {
+                Some(slip) => {
+                    slip <= crit.max_slip_share
+                        && generic.iter().all(|&a| {
+                            crit.passes_continuous(
+                                &self.stats(&Self::rot(&line, a), &line.offset),
+                                self.test.noise_floor,
+                                self.abs_floor,
+                            )
+                        })
+                }
+                None => generic
+                    .iter()
+                    .all(|&a| self.passes(&Self::rot(&line, a), &line.offset)),
+            };
         if continuous {
-            return Some(Detection { line, order: None, residual: residual_at(generic[0]) });
+            return Some(Detection {
+                line,
+                order: None,
+                residual: residual_at(generic[0]),
+            });
         }
-        let passing: Vec<u32> = (2..=max).filter(|&n| self.passes(&Self::rot(&line, TAU / n as f64), &line.offset)).collect();
+        let passing: Vec<u32> = (2..=max)
+            .filter(|&n| self.passes(&Self::rot(&line, TAU / n as f64), &line.offset))
+            .collect();
         if std::env::var("GPSYM_DEBUG").is_ok() {
-            eprintln!("decide {:?} off {:?} passing {:?}", line.dir.as_ref(), line.offset, passing);
+            eprintln!(
+                "decide {:?} off {:?} passing {:?}",
+                line.dir.as_ref(),
+                line.offset,
+                passing
+            );
         }
         // Every order up to the search limit passes on a point cloud (no slippage test):
         // continuous for all practical purposes.
-        let slip_known = self.test.slip_share(&line.dir, &line.offset, crit.slip_angle_deg.to_radians()).is_some();
+        let slip_known = self
+            .test
+            .slip_share(&line.dir, &line.offset, crit.slip_angle_deg.to_radians())
+            .is_some();
         if !slip_known && passing.len() as u32 == max - 1 {
-            return Some(Detection { line, order: None, residual: residual_at(generic[0]) });
+            return Some(Detection {
+                line,
+                order: None,
+                residual: residual_at(generic[0]),
+            });
         }
         // On shapes whose surface barely moves under a wrong rotation (a fine pyramid), many
         // orders pass the tolerance; the true order is the one that lands at the noise level.
         // Keep the orders whose residual is close to the best, then take the largest of them
         // whose every power also lands that well.
-        let residuals: Vec<(u32, f64)> = passing.iter().map(|&n| (n, residual_at(TAU / n as f64))).collect();
+        let residuals: Vec<(u32, f64)> = passing
+            .iter()
+            .map(|&n| (n, residual_at(TAU / n as f64)))
+            .collect();
         let best = residuals.iter().map(|r| r.1).fold(f64::INFINITY, f64::min);
         if std::env::var("GPSYM_DEBUG").is_ok() {
             eprintln!("residuals {residuals:?} identity {}", residual_at(0.0));
@@ -532,14 +721,23 @@ impl Ctx<'_> {
         // of the best order's excess over it (approximate symmetries of real objects).
         let identity = residual_at(0.0);
         let close = |r: f64| r <= best + 0.25 * (best - identity).max(0.0) + 0.05 * identity;
-        let candidates: Vec<u32> = residuals.iter().filter(|r| close(r.1)).map(|r| r.0).collect();
+        let candidates: Vec<u32> = residuals
+            .iter()
+            .filter(|r| close(r.1))
+            .map(|r| r.0)
+            .collect();
         for &n in candidates.iter().rev() {
             let powers_ok = (2..=n / 2).all(|k| {
                 let g = gcd(k, n);
-                (g != 1 && candidates.contains(&(n / g))) || close(residual_at(TAU * k as f64 / n as f64))
+                (g != 1 && candidates.contains(&(n / g)))
+                    || close(residual_at(TAU * k as f64 / n as f64))
             });
             if powers_ok {
-                return Some(Detection { line, order: Some(n), residual: residual_at(TAU / n as f64) });
+                return Some(Detection {
+                    line,
+                    order: Some(n),
+                    residual: residual_at(TAU / n as f64),
+                });
             }
         }
         None
@@ -564,12 +762,27 @@ impl Ctx<'_> {
             // With a continuous axis, the only other symmetries are perpendicular flips.
             flips = detections
                 .iter()
-                .filter(|d| d.order == Some(2) && d.line.dir.dot(&c.line.dir).abs() < (5f64).to_radians().sin())
+                .filter(|d| {
+                    d.order == Some(2)
+                        && d.line.dir.dot(&c.line.dir).abs() < (5f64).to_radians().sin()
+                })
                 .collect();
-            axes.push(SymmetryAxis { axis: c.line.dir, point: to_point(c), order: None, continuous: true, residual: c.residual * diameter });
+            axes.push(SymmetryAxis {
+                axis: c.line.dir,
+                point: to_point(c),
+                order: None,
+                continuous: true,
+                residual: c.residual * diameter,
+            });
             if let Some(f) = flips.first() {
                 group.push(UnitQuaternion::from_axis_angle(&f.line.dir, PI));
-                axes.push(SymmetryAxis { axis: f.line.dir, point: centroid, order: Some(2), continuous: false, residual: f.residual * diameter });
+                axes.push(SymmetryAxis {
+                    axis: f.line.dir,
+                    point: centroid,
+                    order: Some(2),
+                    continuous: false,
+                    residual: f.residual * diameter,
+                });
             }
         } else {
             // Discrete: grow the group one generator at a time (highest order first), adding a
@@ -577,7 +790,11 @@ impl Ctx<'_> {
             // every element of the new closure passes the test. A minimal generating set keeps
             // the measurement errors of the axes from compounding in the closure.
             let mut order: Vec<Detection> = detections.clone();
-            order.sort_by(|a, b| b.order.cmp(&a.order).then(a.residual.total_cmp(&b.residual)));
+            order.sort_by(|a, b| {
+                b.order
+                    .cmp(&a.order)
+                    .then(a.residual.total_cmp(&b.residual))
+            });
             let mut gens: Vec<Detection> = Vec::new();
             for d in order {
                 let Some(n) = d.order else { continue };
@@ -587,10 +804,17 @@ impl Ctx<'_> {
                 }
                 let mut generators: Vec<UnitQuaternion<f64>> = gens
                     .iter()
-                    .filter_map(|x| x.order.map(|m| UnitQuaternion::from_axis_angle(&x.line.dir, TAU / m as f64)))
+                    .filter_map(|x| {
+                        x.order
+                            .map(|m| UnitQuaternion::from_axis_angle(&x.line.dir, TAU / m as f64))
+                    })
                     .collect();
                 generators.push(g);
-                let offset = if gens.is_empty() { d.line.offset } else { Vector3::zeros() };
+                let offset = if gens.is_empty() {
+                    d.line.offset
+                } else {
+                    Vector3::zeros()
+                };
                 if let Some(closed) = close_group(&generators, 240) {
                     if closed.iter().skip(1).all(|r| self.passes(r, &offset)) {
                         group = closed;
@@ -601,20 +825,37 @@ impl Ctx<'_> {
             axes = axes_of_group(&group, rho)
                 .into_iter()
                 .map(|(dir, n)| {
-                    let det = gens.iter().find(|d| d.line.dir.dot(&dir).abs() > (3f64).to_radians().cos());
+                    let det = gens
+                        .iter()
+                        .find(|d| d.line.dir.dot(&dir).abs() > (3f64).to_radians().cos());
                     let point = match (gens.len(), det) {
                         (1, Some(d)) => to_point(d),
                         _ => centroid,
                     };
                     let offset = (point - centroid) / diameter;
-                    let residual = self.stats(&UnitQuaternion::from_axis_angle(&dir, TAU / n as f64), &offset).mean * diameter;
-                    SymmetryAxis { axis: dir, point, order: Some(n), continuous: n > rho, residual }
+                    let residual = self
+                        .stats(
+                            &UnitQuaternion::from_axis_angle(&dir, TAU / n as f64),
+                            &offset,
+                        )
+                        .mean
+                        * diameter;
+                    SymmetryAxis {
+                        axis: dir,
+                        point,
+                        order: Some(n),
+                        continuous: n > rho,
+                        residual,
+                    }
                 })
                 .collect();
             // A finite order above ρ counts as continuous (paper): the validation set treats it as a circle.
             if let Some(a) = axes.iter().find(|a| a.continuous) {
                 continuous_line = Some(Detection {
-                    line: AxisLine { dir: a.axis, offset: (a.point - centroid) / diameter },
+                    line: AxisLine {
+                        dir: a.axis,
+                        offset: (a.point - centroid) / diameter,
+                    },
                     order: a.order,
                     residual: a.residual / diameter,
                 });
@@ -627,20 +868,40 @@ impl Ctx<'_> {
         let set = match (&continuous_line, category) {
             (Some(c), Category::Continuous | Category::ContinuousWithFlips) => {
                 let mut discrete = vec![UnitQuaternion::identity()];
-                if let Some(flip) = axes.iter().find(|a| !a.continuous && a.order == Some(2) && a.axis.dot(&c.line.dir).abs() < 0.1) {
+                if let Some(flip) = axes.iter().find(|a| {
+                    !a.continuous && a.order == Some(2) && a.axis.dot(&c.line.dir).abs() < 0.1
+                }) {
                     discrete.push(UnitQuaternion::from_axis_angle(&flip.axis, PI));
                 }
-                SymmetrySet { center: centroid + c.line.offset * diameter, discrete, continuous_axis: Some(c.line.dir), spherical: false }
+                SymmetrySet {
+                    center: centroid + c.line.offset * diameter,
+                    discrete,
+                    continuous_axis: Some(c.line.dir),
+                    spherical: false,
+                }
             }
             _ => SymmetrySet {
-                center: axes.first().map(|a| a.point).filter(|_| n_lines == 1).unwrap_or(centroid),
+                center: axes
+                    .first()
+                    .map(|a| a.point)
+                    .filter(|_| n_lines == 1)
+                    .unwrap_or(centroid),
                 discrete: group.clone(),
                 continuous_axis: None,
                 spherical: category == Category::Spherical,
             },
         };
         let _ = flips;
-        SymmetryAnalysis { centroid, centroid_kind, diameter, axes, category, set, group, noise_floor: self.test.noise_floor }
+        SymmetryAnalysis {
+            centroid,
+            centroid_kind,
+            diameter,
+            axes,
+            category,
+            set,
+            group,
+            noise_floor: self.test.noise_floor,
+        }
     }
 }
 
@@ -655,7 +916,9 @@ fn gcd(a: u32, b: u32) -> u32 {
 /// Sign convention for an axis line: the component of largest magnitude is positive.
 fn canonical(d: Unit<Vector3<f64>>) -> Unit<Vector3<f64>> {
     let v = d.into_inner();
-    let imax = (0..3).max_by(|&a, &b| v[a].abs().total_cmp(&v[b].abs())).unwrap_or(0);
+    let imax = (0..3)
+        .max_by(|&a, &b| v[a].abs().total_cmp(&v[b].abs()))
+        .unwrap_or(0);
     if v[imax] < 0.0 {
         Unit::new_unchecked(-v)
     } else {
@@ -665,7 +928,10 @@ fn canonical(d: Unit<Vector3<f64>>) -> Unit<Vector3<f64>> {
 
 /// Closes the group generated by `generators` (quaternions merged within 1e-3 rad); `None` when it
 /// exceeds `max_size` elements (not a finite group within tolerance).
-pub fn close_group(generators: &[UnitQuaternion<f64>], max_size: usize) -> Option<Vec<UnitQuaternion<f64>>> {
+pub fn close_group(
+    generators: &[UnitQuaternion<f64>],
+    max_size: usize,
+) -> Option<Vec<UnitQuaternion<f64>>> {
     let mut elements = vec![UnitQuaternion::identity()];
     let same = |a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>| a.angle_to(b) < 2e-2;
     let mut frontier = elements.clone();
@@ -707,7 +973,12 @@ fn axes_of_group(group: &[UnitQuaternion<f64>], _rho: u32) -> Vec<(Unit<Vector3<
 
 fn sort_axes(axes: &mut [SymmetryAxis]) {
     axes.sort_by(|a, b| {
-        let key = |x: &SymmetryAxis| (if x.order.is_none() { 0 } else { 1 }, std::cmp::Reverse(x.order.unwrap_or(u32::MAX)));
+        let key = |x: &SymmetryAxis| {
+            (
+                if x.order.is_none() { 0 } else { 1 },
+                std::cmp::Reverse(x.order.unwrap_or(u32::MAX)),
+            )
+        };
         key(a)
             .cmp(&key(b))
             .then_with(|| b.axis.z.total_cmp(&a.axis.z))

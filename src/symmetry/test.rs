@@ -94,7 +94,14 @@ impl SymmetryTest {
     /// `axis` through `center + offset`: the mean residual vector of the inlier correspondences
     /// (within `inlier` of the surface) is the translation error t, and (I − R)·Δo = t gives the
     /// move of the line (perpendicular to the axis). Returns the new offset.
-    pub fn offset_step(&self, axis: &nalgebra::Unit<Vector3<f64>>, offset: &Vector3<f64>, angle_rad: f64, n: usize, inlier: f64) -> Vector3<f64> {
+    pub fn offset_step(
+        &self,
+        axis: &nalgebra::Unit<Vector3<f64>>,
+        offset: &Vector3<f64>,
+        angle_rad: f64,
+        n: usize,
+        inlier: f64,
+    ) -> Vector3<f64> {
         let r = UnitQuaternion::from_axis_angle(axis, angle_rad);
         let m = r.to_rotation_matrix().matrix().cast::<f32>();
         let o = offset.cast::<f32>();
@@ -104,9 +111,16 @@ impl SymmetryTest {
         let mut count = 0usize;
         for p in self.probe.iter().take(n) {
             let q = m * p + shift;
-            let hits = self.tree.query(&[q.x, q.y, q.z]).nearest_n::<SquaredEuclidean<f32>>(std::num::NonZeroUsize::MIN).within(r2).execute();
+            let hits = self
+                .tree
+                .query(&[q.x, q.y, q.z])
+                .nearest_n::<SquaredEuclidean<f32>>(std::num::NonZeroUsize::MIN)
+                .within(r2)
+                .execute();
             let Some(h) = hits.first() else { continue };
-            let Some(t) = self.target.get(h.item as usize) else { continue };
+            let Some(t) = self.target.get(h.item as usize) else {
+                continue;
+            };
             sum += (Vector3::new(t[0], t[1], t[2]) - q).cast::<f64>();
             count += 1;
         }
@@ -131,22 +145,33 @@ impl SymmetryTest {
     }
 
     /// Builds the test from `n_target` target and `n_probe` probe samples of the surface.
-    pub fn new(mesh: &Mesh, center: Point3<f64>, diameter: f64, n_target: usize, n_probe: usize, seed: u64) -> Self {
+    pub fn new(
+        mesh: &Mesh,
+        center: Point3<f64>,
+        diameter: f64,
+        n_target: usize,
+        n_probe: usize,
+        seed: u64,
+    ) -> Self {
         let scale = 1.0 / diameter;
         let to_local = |p: &Point3<f64>| ((p - center) * scale).cast::<f32>();
         let target = mesh.sample_surface(n_target, seed);
-        let mut target_pts: Vec<[f32; 3]> = target.points.iter().map(|p| to_local(p).into()).collect();
+        let mut target_pts: Vec<[f32; 3]> =
+            target.points.iter().map(|p| to_local(p).into()).collect();
         if mesh.is_point_cloud() {
             // A point cloud is its own target; duplicates are harmless.
             target_pts = mesh.vertices.iter().map(|p| to_local(p).into()).collect();
         }
         let probe_src = mesh.sample_surface(n_probe, seed ^ 0x9e37_79b9_7f4a_7c15);
         let probe: Vec<Vector3<f32>> = probe_src.points.iter().map(to_local).collect();
-        let probe_normals: Vec<Vector3<f32>> = probe_src.normals.iter().map(|n| n.cast::<f32>()).collect();
+        let probe_normals: Vec<Vector3<f32>> =
+            probe_src.normals.iter().map(|n| n.cast::<f32>()).collect();
         // ImmutableKdTree construction only fails on an empty slice, which validation excludes.
         let tree = match ImmutableKdTree::new_from_slice(&target_pts) {
             Ok(t) => t,
-            Err(_) => ImmutableKdTree::new_from_slice(&[[0f32; 3]]).unwrap_or_else(|_| unreachable!()),
+            Err(_) => {
+                ImmutableKdTree::new_from_slice(&[[0f32; 3]]).unwrap_or_else(|_| unreachable!())
+            }
         };
         let mut test = SymmetryTest {
             center,
@@ -183,7 +208,14 @@ impl SymmetryTest {
     /// Mean of `min(d, cap)` over the first `n` probe points: a smooth, outlier-robust score for
     /// refinement and screening. Stops early (returning a value above `abort`) once the partial
     /// sum can no longer end below `abort`.
-    pub fn truncated_mean(&self, r: &UnitQuaternion<f64>, offset: &Vector3<f64>, n: usize, cap: f64, abort: f64) -> f64 {
+    pub fn truncated_mean(
+        &self,
+        r: &UnitQuaternion<f64>,
+        offset: &Vector3<f64>,
+        n: usize,
+        cap: f64,
+        abort: f64,
+    ) -> f64 {
         let m = r.to_rotation_matrix().matrix().cast::<f32>();
         let o = offset.cast::<f32>();
         let shift = o - m * o;
@@ -204,7 +236,12 @@ impl SymmetryTest {
     /// |n · t| > sin(`angle_rad`), t the unit direction of motion under the rotation. A surface of
     /// revolution has none (its normals are perpendicular to the motion; Gelfand & Guibas' slippage).
     /// Points within 1 % of d of the axis are skipped. `None` for point clouds (no normals).
-    pub fn slip_share(&self, axis: &Vector3<f64>, offset: &Vector3<f64>, angle_rad: f64) -> Option<f64> {
+    pub fn slip_share(
+        &self,
+        axis: &Vector3<f64>,
+        offset: &Vector3<f64>,
+        angle_rad: f64,
+    ) -> Option<f64> {
         if self.probe_normals.len() != self.probe.len() || self.probe.is_empty() {
             return None;
         }
@@ -223,7 +260,11 @@ impl SymmetryTest {
                 slipping += 1;
             }
         }
-        Some(if total == 0 { 0.0 } else { slipping as f64 / total as f64 })
+        Some(if total == 0 {
+            0.0
+        } else {
+            slipping as f64 / total as f64
+        })
     }
 
     /// Full distance statistics for a rotation about the line through `center + offset`.
@@ -283,7 +324,9 @@ impl SymmetryTest {
     /// whose distance in `d` (from [`SymmetryTest::distances`] over all probes) exceeds `threshold`.
     /// Sorted by share, largest first.
     pub fn outlier_clusters(&self, d: &[f64], threshold: f64, link: f64) -> Vec<OutlierCluster> {
-        let idx: Vec<usize> = (0..d.len().min(self.probe.len())).filter(|&i| d[i] > threshold).collect();
+        let idx: Vec<usize> = (0..d.len().min(self.probe.len()))
+            .filter(|&i| d[i] > threshold)
+            .collect();
         if idx.is_empty() {
             return Vec::new();
         }
@@ -301,7 +344,12 @@ impl SymmetryTest {
         }
         let r2 = (link * link) as f32;
         for (i, p) in pts.iter().enumerate() {
-            for hit in tree.query(p).within::<SquaredEuclidean<f32>>(r2).unsorted().execute() {
+            for hit in tree
+                .query(p)
+                .within::<SquaredEuclidean<f32>>(r2)
+                .unsorted()
+                .execute()
+            {
                 let j = hit.item as usize;
                 let (a, b) = (find(&mut parent, i), find(&mut parent, j));
                 if a != b {
@@ -318,9 +366,17 @@ impl SymmetryTest {
         let mut out: Vec<OutlierCluster> = groups
             .values()
             .map(|members| {
-                let mean: Vector3<f32> = members.iter().map(|&i| Vector3::from(pts[i])).sum::<Vector3<f32>>() / members.len() as f32;
-                let radius = members.iter().map(|&i| (Vector3::from(pts[i]) - mean).norm()).fold(0.0f32, f32::max) as f64;
-                let mean_deviation = members.iter().map(|&i| d[idx[i]]).sum::<f64>() / members.len() as f64;
+                let mean: Vector3<f32> = members
+                    .iter()
+                    .map(|&i| Vector3::from(pts[i]))
+                    .sum::<Vector3<f32>>()
+                    / members.len() as f32;
+                let radius = members
+                    .iter()
+                    .map(|&i| (Vector3::from(pts[i]) - mean).norm())
+                    .fold(0.0f32, f32::max) as f64;
+                let mean_deviation =
+                    members.iter().map(|&i| d[idx[i]]).sum::<f64>() / members.len() as f64;
                 OutlierCluster {
                     share: members.len() as f64 / n_probe,
                     radius,

@@ -1,0 +1,191 @@
+//! `gpsym validate`: an object's loss landscape over SO(3), its minima, and whether every
+//! minimum is a correct pose (the paper's §3.5 validation, made into a CI check).
+//!
+//! Entry points: [`validate_object`] (one analysed mesh → [`Validation`]), [`LossKind`],
+//! [`sweeps`] (the paper's Fig. 1 curves).
+
+use crate::gp::{GpMetric, GroupedPrimitives};
+use crate::landscape::{
+    validate_landscape, Landscape, ReportMeta, ValidateOptions, ValidateReport,
+};
+use crate::report::Analysed;
+use crate::so3::{covering_radius_deg, super_fibonacci, Neighbours};
+use crate::symmetry::Category;
+use crate::{metric, Result};
+use nalgebra::{Point3, Unit, UnitQuaternion, Vector3};
+use std::time::Instant;
+
+/// The distance whose landscape is validated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub enum LossKind {
+    /// The object's own grouped-primitive distance: MGPD for category 2, AGPD otherwise.
+    Amgpd,
+    /// AGPD regardless of category (shows the wrong minimum of single-axis objects).
+    Agpd,
+    /// ADD-S (BOP `adi`) over surface samples.
+    Adds,
+    /// ADD over surface samples.
+    Add,
+}
+
+impl LossKind {
+    /// The name used in reports.
+    pub fn name(self, gp: &GroupedPrimitives) -> &'static str {
+        match self {
+            LossKind::Amgpd => match gp.metric {
+                GpMetric::Agpd => "AGPD",
+                GpMetric::Mgpd => "MGPD",
+            },
+            LossKind::Agpd => "AGPD",
+            LossKind::Adds => "ADD-S",
+            LossKind::Add => "ADD",
+        }
+    }
+}
+
+/// Options of [`validate_object`].
+#[derive(Debug, Clone)]
+pub struct ValidationOptions {
+    /// Super-Fibonacci sample count.
+    pub samples: usize,
+    /// Neighbours per sample in the descent graph.
+    pub neighbours: usize,
+    /// Surface samples for ADD / ADD-S.
+    pub model_points: usize,
+    /// Minima classification options.
+    pub minima: ValidateOptions,
+}
+
+impl Default for ValidationOptions {
+    fn default() -> Self {
+        ValidationOptions {
+            samples: 100_000,
+            neighbours: 12,
+            model_points: 1000,
+            minima: ValidateOptions::default(),
+        }
+    }
+}
+
+/// The result of validating one object.
+#[derive(Debug, Clone)]
+pub struct Validation {
+    /// The contract report.
+    pub report: ValidateReport,
+    /// The evaluated landscape (for plots and the viewer).
+    pub landscape: Landscape,
+    /// The rotation centre (ground truth is the identity about it).
+    pub center: Point3<f64>,
+}
+
+/// The distance function of `loss` for `analysed`, evaluating the identity ground truth
+/// against rotations about `center`.
+pub fn distance_fn<'a>(
+    analysed: &'a Analysed,
+    loss: LossKind,
+    points: &'a [Point3<f64>],
+    center: Point3<f64>,
+) -> impl Fn(&[UnitQuaternion<f64>]) -> Vec<f64> + 'a {
+    let gp = &analysed.report.gp;
+    move |rotations: &[UnitQuaternion<f64>]| match loss {
+        LossKind::Amgpd => metric::amgpd_batch(gp, &center, rotations),
+        LossKind::Agpd => metric::agpd_batch(gp, &center, rotations),
+        LossKind::Adds => metric::adds_batch(points, &center, rotations),
+        LossKind::Add => metric::add_batch(points, &center, rotations),
+    }
+}
+
+/// Samples SO(3), evaluates the loss, runs the descent and classifies the minima.
+pub fn validate_object(
+    analysed: &Analysed,
+    loss: LossKind,
+    opts: &ValidationOptions,
+) -> Result<Validation> {
+    let t0 = Instant::now();
+    let samples = super_fibonacci(opts.samples);
+    let t_sample = t0.elapsed().as_secs_f64() * 1e3;
+    let t1 = Instant::now();
+    let neighbours = Neighbours::build(&samples, opts.neighbours);
+    let t_graph = t1.elapsed().as_secs_f64() * 1e3;
+    let t2 = Instant::now();
+    let covering = covering_radius_deg(&samples, 2000, 11);
+    let t_cover = t2.elapsed().as_secs_f64() * 1e3;
+    let center = analysed.symmetry.set.center;
+    let points = analysed
+        .mesh
+        .sample_surface(opts.model_points, 0xadd5)
+        .points;
+    let distance = distance_fn(analysed, loss, &points, center);
+    let t3 = Instant::now();
+    let values = distance(&samples);
+    let t_eval = t3.elapsed().as_secs_f64() * 1e3;
+    let landscape = Landscape::from_values(samples, values)?;
+    let meta = ReportMeta {
+        source: analysed.report.source.clone(),
+        category: analysed.report.category,
+        metric: loss.name(&analysed.report.gp).to_string(),
+        covering_radius_deg: covering,
+    };
+    let mut report = validate_landscape(
+        &landscape,
+        &neighbours,
+        &distance,
+        &analysed.symmetry.set,
+        &meta,
+        &opts.minima,
+    )?;
+    report.timings_ms.insert("sample".into(), t_sample);
+    report.timings_ms.insert("neighbour_graph".into(), t_graph);
+    report.timings_ms.insert("covering_radius".into(), t_cover);
+    report.timings_ms.insert("evaluate".into(), t_eval);
+    Ok(Validation {
+        report,
+        landscape,
+        center,
+    })
+}
+
+/// The paper's Fig. 1: A(M)GPD and ADD-S against the rotation angle (0–360°) about each
+/// symmetry axis (principal axes for asymmetric objects). Labels name the axis and the loss.
+pub fn sweeps(
+    analysed: &Analysed,
+    steps: usize,
+    model_points: usize,
+) -> Vec<(String, Vec<(f64, f64)>)> {
+    let center = analysed.symmetry.set.center;
+    let points = analysed.mesh.sample_surface(model_points, 0xadd5).points;
+    let axes: Vec<(String, Unit<Vector3<f64>>)> =
+        if analysed.symmetry.axes.is_empty() || analysed.symmetry.category == Category::Spherical {
+            let pa = analysed
+                .mesh
+                .sample_surface(4000, 0x51)
+                .principal_axes(&analysed.symmetry.centroid);
+            pa.axes
+                .iter()
+                .enumerate()
+                .map(|(i, a)| (format!("principal axis {i}"), *a))
+                .collect()
+        } else {
+            analysed
+                .symmetry
+                .axes
+                .iter()
+                .take(3)
+                .map(|a| {
+                    let order = a.order.map_or("∞".to_string(), |n| n.to_string());
+                    (format!("axis order {order}"), a.axis)
+                })
+                .collect()
+        };
+    let mut out = Vec::new();
+    for (name, axis) in axes {
+        for loss in [LossKind::Amgpd, LossKind::Adds] {
+            let d = distance_fn(analysed, loss, &points, center);
+            out.push((
+                format!("{} about {name}", loss.name(&analysed.report.gp)),
+                crate::landscape::sweep(&axis, steps, &d),
+            ));
+        }
+    }
+    out
+}
