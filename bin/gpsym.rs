@@ -33,6 +33,16 @@ enum Command {
     Analyze(AnalyzeArgs),
     /// Validate a loss: every minimum of its SO(3) landscape must be a correct pose (exit 1 if not).
     Validate(ValidateArgs),
+    /// Time the analysis: median load + analysis time per object (one thread per object), and
+    /// the wall time of a whole-directory run on all cores.
+    Bench {
+        /// Mesh files or directories.
+        #[arg(required = true)]
+        paths: Vec<PathBuf>,
+        /// Repetitions per object.
+        #[arg(long, default_value_t = 3)]
+        repeat: usize,
+    },
     /// Write the bundled toy models (one per category plus an asymmetric one) as PLY files.
     Assets {
         /// Output directory.
@@ -146,6 +156,7 @@ fn main() -> ExitCode {
         Command::Analyze(a) => run_analyze(a),
         Command::Assets { out } => run_assets(&out),
         Command::Validate(v) => run_validate(v),
+        Command::Bench { paths, repeat } => run_bench(&paths, repeat),
     };
     match result {
         Ok(code) => code,
@@ -285,6 +296,34 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
     } else {
         ExitCode::from(1)
     })
+}
+
+fn run_bench(paths: &[PathBuf], repeat: usize) -> Result<ExitCode> {
+    use std::time::Instant;
+    let files = collect_inputs(paths)?;
+    let opts = ReportOptions::default();
+    let single = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
+    let mut per_object = Vec::new();
+    for f in &files {
+        let mut times: Vec<f64> = (0..repeat.max(1))
+            .map(|_| {
+                let t = Instant::now();
+                let r = single.install(|| gpsym::report::analyze_file(f, &opts));
+                r.map(|_| t.elapsed().as_secs_f64())
+            })
+            .collect::<gpsym::Result<_>>()?;
+        times.sort_by(f64::total_cmp);
+        per_object.push(times[times.len() / 2]);
+    }
+    let mut sorted = per_object.clone();
+    sorted.sort_by(f64::total_cmp);
+    let t = Instant::now();
+    let _ = files.par_iter().map(|f| gpsym::report::analyze_file(f, &opts)).collect::<gpsym::Result<Vec<_>>>()?;
+    let wall = t.elapsed().as_secs_f64();
+    println!("objects: {}", files.len());
+    println!("per object, load + analysis, 1 thread: median {:.3} s, min {:.3} s, max {:.3} s", sorted[sorted.len() / 2], sorted[0], sorted[sorted.len() - 1]);
+    println!("whole run on {} threads: {:.2} s", rayon::current_num_threads(), wall);
+    Ok(ExitCode::SUCCESS)
 }
 
 fn run_assets(out: &Path) -> Result<ExitCode> {

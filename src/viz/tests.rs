@@ -172,3 +172,18 @@ fn save_into_missing_directory_fails_cleanly() {
         other => panic!("expected Error::Write, got {other:?}"),
     }
 }
+
+#[test]
+fn connect_without_viewer_fails() {
+    let f = Fixture::new();
+    // Port 1 on localhost: nothing listens there, so the gRPC flush must fail, not hang.
+    let t0 = std::time::Instant::now();
+    match connect_validation(&f.input(), Some("127.0.0.1:1")) {
+        Err(Error::Write { path, message }) => {
+            assert_eq!(path, PathBuf::from("rerun+http://127.0.0.1:1/proxy"));
+            assert!(message.contains("flush"), "{message}");
+        }
+        other => panic!("expected Error::Write, got {other:?}"),
+    }
+    assert!(t0.elapsed() < Duration::from_secs(60));
+}
