@@ -318,11 +318,23 @@ fn run_bench(paths: &[PathBuf], repeat: usize) -> Result<ExitCode> {
     let mut sorted = per_object.clone();
     sorted.sort_by(f64::total_cmp);
     let t = Instant::now();
-    let _ = files.par_iter().map(|f| gpsym::report::analyze_file(f, &opts)).collect::<gpsym::Result<Vec<_>>>()?;
+    let _ = files
+        .par_iter()
+        .map(|f| gpsym::report::analyze_file(f, &opts))
+        .collect::<gpsym::Result<Vec<_>>>()?;
     let wall = t.elapsed().as_secs_f64();
     println!("objects: {}", files.len());
-    println!("per object, load + analysis, 1 thread: median {:.3} s, min {:.3} s, max {:.3} s", sorted[sorted.len() / 2], sorted[0], sorted[sorted.len() - 1]);
-    println!("whole run on {} threads: {:.2} s", rayon::current_num_threads(), wall);
+    println!(
+        "per object, load + analysis, 1 thread: median {:.3} s, min {:.3} s, max {:.3} s",
+        sorted[sorted.len() / 2],
+        sorted[0],
+        sorted[sorted.len() - 1]
+    );
+    println!(
+        "whole run on {} threads: {:.2} s",
+        rayon::current_num_threads(),
+        wall
+    );
     Ok(ExitCode::SUCCESS)
 }
 

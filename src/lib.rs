@@ -28,8 +28,8 @@ pub mod report;
 pub mod so3;
 pub mod symmetry;
 pub mod util;
+pub mod validate;
 #[cfg(feature = "rerun")]
 pub mod viz;
-pub mod validate;
 
 pub use error::{Error, Result};

@@ -82,3 +82,88 @@ fn ycbv_required_categories() {
     assert_eq!(get("025_mug").report.category, 0, "mug");
     assert_eq!(get("035_power_drill").report.category, 0, "drill");
 }
+
+/// `--gp-style es6d` regenerates ES6D's shipped tless_gp.json: every primitive (relative to its
+/// group-0 centroid, up to the sign of the axis, which the reference's clustering picks
+/// arbitrarily) within 1 mm, every centroid within 1 mm.
+#[test]
+fn es6d_style_gp_reproduces_tless_gp_json_within_1mm() {
+    use gpsym::gp::{GpOptions, GpStyle, GroupedPrimitives};
+    let dir = common::tless_models();
+    let reference: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(common::shared_dir().join("data/tless/es6d/tless_gp.json"))
+            .expect("tless_gp.json"),
+    )
+    .expect("json");
+    let files = find_meshes(&dir).expect("meshes");
+    let meshes: Vec<gpsym::mesh::Mesh> = files
+        .iter()
+        .map(|f| gpsym::mesh::Mesh::load(f).expect("load"))
+        .collect();
+    let radius = meshes
+        .iter()
+        .map(|m| m.bounding_box_diagonal() / 2.0)
+        .sum::<f64>()
+        / meshes.len() as f64;
+    // The reference computed R_avg on its 5000-point clouds (61.83 mm); the meshes give 61.91 mm.
+    assert!((radius - 61.83).abs() < 0.1, "R_avg = {radius}");
+    let opts = GpOptions {
+        style: GpStyle::Es6d,
+        radius: Some(radius),
+        ..GpOptions::default()
+    };
+    let errors: Vec<(usize, f64, f64)> = meshes
+        .par_iter()
+        .enumerate()
+        .map(|(i, m)| {
+            let sym = gpsym::symmetry::analyze(m, &Default::default()).expect("analysis");
+            let gp = GroupedPrimitives::build(m, &sym, &opts);
+            let r = reference
+                .as_array()
+                .and_then(|a| a.iter().find(|e| e["obj_id"] == i))
+                .expect("reference entry");
+            let rg: Vec<Vec<[f64; 3]>> =
+                serde_json::from_value::<Vec<Vec<[f64; 3]>>>(r["groups"].clone())
+                    .expect("groups")
+                    .into_iter()
+                    .map(|g| g.into_iter().map(|p| p.map(|c| c * 1000.0)).collect())
+                    .collect();
+            let rc = nalgebra::Vector3::from(rg[0][0]);
+            let oc = gp.groups[0][0].coords;
+            let centroid_err = (rc - oc).norm();
+            assert_eq!(rg.len(), gp.groups.len(), "obj {}: group count", i + 1);
+            let mut worst: f64 = 0.0;
+            for g in rg.iter().skip(1) {
+                let best = gp
+                    .groups
+                    .iter()
+                    .skip(1)
+                    .filter(|h| h.len() == g.len())
+                    .map(|h| {
+                        [1.0, -1.0]
+                            .iter()
+                            .map(|&s| {
+                                g.iter()
+                                    .map(|p| {
+                                        let pr = nalgebra::Vector3::from(*p) - rc;
+                                        h.iter()
+                                            .map(|q| (pr - s * (q.coords - oc)).norm())
+                                            .fold(f64::INFINITY, f64::min)
+                                    })
+                                    .fold(0.0, f64::max)
+                            })
+                            .fold(f64::INFINITY, f64::min)
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                worst = worst.max(best);
+            }
+            (i + 1, centroid_err, worst)
+        })
+        .collect();
+    for (id, c, p) in &errors {
+        assert!(
+            *c <= 1.0 && *p <= 1.0,
+            "obj {id}: centroid {c:.2} mm, primitive {p:.2} mm off tless_gp.json"
+        );
+    }
+}
