@@ -816,7 +816,7 @@ impl Ctx<'_> {
                     Vector3::zeros()
                 };
                 if let Some(closed) = close_group(&generators, 240) {
-                    if closed.iter().skip(1).all(|r| self.passes(r, &offset)) {
+                    if is_point_group(&closed, self.opts.max_order) && closed.iter().skip(1).all(|r| self.passes(r, &offset)) {
                         group = closed;
                         gens.push(d);
                     }
@@ -969,6 +969,24 @@ fn axes_of_group(group: &[UnitQuaternion<f64>], _rho: u32) -> Vec<(Unit<Vector3<
         }
     }
     lines
+}
+
+/// True when `group` has the structure of a finite rotation group: C_n or D_n (one axis of order
+/// n ≤ `max_order`, any other axes 2-fold and perpendicular to it) or T / O / I (12 / 24 / 60
+/// elements). Tolerant closures of nearly-continuous shapes can produce anything else.
+fn is_point_group(group: &[UnitQuaternion<f64>], max_order: u32) -> bool {
+    let lines = axes_of_group(group, 0);
+    let high: Vec<&(Unit<Vector3<f64>>, u32)> = lines.iter().filter(|l| l.1 >= 3).collect();
+    match high.len() {
+        0 => group.len() <= 4,
+        1 => {
+            let (main, n) = high[0];
+            *n <= max_order
+                && lines.iter().filter(|l| l.1 == 2).all(|l| l.0.dot(main).abs() < 0.05)
+                && (group.len() == *n as usize || group.len() == 2 * *n as usize)
+        }
+        _ => matches!(group.len(), 12 | 24 | 60),
+    }
 }
 
 fn sort_axes(axes: &mut [SymmetryAxis]) {
