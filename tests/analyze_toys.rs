@@ -123,3 +123,16 @@ proptest! {
         prop_assert!(best > (1f64).to_radians().cos(), "axis moved by {}°", best.acos().to_degrees());
     }
 }
+
+#[test]
+fn json_report_is_identical_across_thread_counts() {
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
+        pool.install(|| {
+            let mut r = analyze_mesh(shapes::pyramid(5, 50.0, 80.0), &ReportOptions::default(), 0.0).expect("analysis").report;
+            r.timings_ms.clear();
+            serde_json::to_string(&r).expect("json")
+        })
+    };
+    assert_eq!(run(1), run(2));
+}

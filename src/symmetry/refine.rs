@@ -81,7 +81,7 @@ pub fn refine_line(
         simplex.push(p);
     }
     let mut values: Vec<f64> = simplex.iter().map(|p| f(p)).collect();
-    for _ in 0..30 * dim {
+    for _ in 0..20 * dim {
         let mut order: Vec<usize> = (0..simplex.len()).collect();
         order.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
         simplex = order.iter().map(|&i| simplex[i].clone()).collect();

@@ -285,7 +285,7 @@ const SCREEN_CAP: f64 = 0.03;
 const SCREEN_MAX: f64 = 0.016;
 /// After refinement a line whose truncated mean exceeds this is dropped before the full test.
 const REFINED_MAX: f64 = 0.012;
-const MAX_SEEDS: usize = 8;
+const MAX_SEEDS: usize = 6;
 const REFINE_PROBES: usize = 800;
 const REFINE_CAP: f64 = 0.03;
 
