@@ -127,9 +127,18 @@ proptest! {
 #[test]
 fn json_report_is_identical_across_thread_counts() {
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool");
         pool.install(|| {
-            let mut r = analyze_mesh(shapes::pyramid(5, 50.0, 80.0), &ReportOptions::default(), 0.0).expect("analysis").report;
+            let mut r = analyze_mesh(
+                shapes::pyramid(5, 50.0, 80.0),
+                &ReportOptions::default(),
+                0.0,
+            )
+            .expect("analysis")
+            .report;
             r.timings_ms.clear();
             serde_json::to_string(&r).expect("json")
         })

@@ -816,7 +816,9 @@ impl Ctx<'_> {
                     Vector3::zeros()
                 };
                 if let Some(closed) = close_group(&generators, 240) {
-                    if is_point_group(&closed, self.opts.max_order) && closed.iter().skip(1).all(|r| self.passes(r, &offset)) {
+                    if is_point_group(&closed, self.opts.max_order)
+                        && closed.iter().skip(1).all(|r| self.passes(r, &offset))
+                    {
                         group = closed;
                         gens.push(d);
                     }
@@ -982,7 +984,10 @@ fn is_point_group(group: &[UnitQuaternion<f64>], max_order: u32) -> bool {
         1 => {
             let (main, n) = high[0];
             *n <= max_order
-                && lines.iter().filter(|l| l.1 == 2).all(|l| l.0.dot(main).abs() < 0.05)
+                && lines
+                    .iter()
+                    .filter(|l| l.1 == 2)
+                    .all(|l| l.0.dot(main).abs() < 0.05)
                 && (group.len() == *n as usize || group.len() == 2 * *n as usize)
         }
         _ => matches!(group.len(), 12 | 24 | 60),
