@@ -29,7 +29,5 @@ pub mod so3;
 pub mod symmetry;
 pub mod util;
 pub mod validate;
-#[cfg(feature = "rerun")]
-pub mod viz;
 
 pub use error::{Error, Result};
