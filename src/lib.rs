@@ -4,7 +4,7 @@
 //! The modules follow the data's path:
 //!
 //! ```text
-//! mesh file ─► mesh ─► symmetry ─► gp ─► metric ─► so3 / landscape ─► report / plot / viz
+//! mesh file ─► mesh ─► symmetry ─► gp ─► metric ─► so3 / landscape ─► report / plot
 //! ```
 //!
 //! - [`mesh`]: PLY / OBJ / PCD loading with validation, area-weighted sampling, centroid, diameter.
