@@ -1,3 +1,5 @@
+//! Calibration tool: distance statistics and slippage share of given rotations.
+//! `cargo run --release --example symmetry_stats -- MESH  ax ay az n  [ax ay az n ...]`
 use gpsym::mesh::Mesh;
 use gpsym::symmetry::SymmetryTest;
 use nalgebra::{Unit, UnitQuaternion, Vector3};

@@ -1,3 +1,4 @@
+//! Calibration tool: slippage share (normals leaning into the motion) of T-LESS models about z, y and two principal axes.
 use gpsym::mesh::Mesh;
 use nalgebra::Vector3;
 fn main() {
