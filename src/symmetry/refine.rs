@@ -7,7 +7,9 @@ use nalgebra::{Unit, UnitQuaternion, Vector3};
 /// kept perpendicular to the direction.
 #[derive(Debug, Clone, Copy)]
 pub struct AxisLine {
+    /// Unit direction of the line.
     pub dir: Unit<Vector3<f64>>,
+    /// Offset of the line from the centre, units of the diameter, perpendicular to `dir`.
     pub offset: Vector3<f64>,
 }
 
