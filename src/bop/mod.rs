@@ -5,7 +5,7 @@
 
 use crate::report::{AnalyzeReport, BopContinuous};
 use crate::{Error, Result};
-use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -132,19 +132,8 @@ fn rotation_of(m: &[f64]) -> Option<UnitQuaternion<f64>> {
         return None;
     }
     let r = Matrix3::new(m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10]);
-    nearest_rotation(&r).map(|r| UnitQuaternion::from_rotation_matrix(&r))
-}
-
-/// The proper rotation nearest to `m` in the Frobenius norm (SVD; BOP rotations are fitted and
-/// carry noise).
-pub fn nearest_rotation(m: &Matrix3<f64>) -> Option<Rotation3<f64>> {
-    let svd = m.svd(true, true);
-    let (u, vt) = (svd.u?, svd.v_t?);
-    let mut d = Matrix3::identity();
-    if (u * vt).determinant() < 0.0 {
-        d[(2, 2)] = -1.0;
-    }
-    Some(Rotation3::from_matrix_unchecked(u * d * vt))
+    // BOP rotations are fitted and carry noise: take the nearest proper rotation.
+    crate::metric::nearest_rotation(&r).map(|r| UnitQuaternion::from_rotation_matrix(&r))
 }
 
 /// The paper's category of a BOP annotation.
