@@ -77,17 +77,21 @@ impl SymmetryTest {
     /// Distance (units of d) from `q` to the nearest target point, or `cap` when none is closer.
     #[inline]
     fn nearest_capped(&self, q: &Vector3<f32>, cap: f64) -> f64 {
-        let r2 = (cap * cap) as f32;
+        self.nearest_within(q, cap).map_or(cap, |(d, _)| d.min(cap))
+    }
+
+    /// Distance (units of d) and index of the nearest target point within `radius` of `q`.
+    #[inline]
+    fn nearest_within(&self, q: &Vector3<f32>, radius: f64) -> Option<(f64, usize)> {
+        let r2 = (radius * radius) as f32;
         let hits = self
             .tree
             .query(&[q.x, q.y, q.z])
             .nearest_n::<SquaredEuclidean<f32>>(std::num::NonZeroUsize::MIN)
             .within(r2)
             .execute();
-        match hits.first() {
-            Some(h) => (h.distance as f64).sqrt().min(cap),
-            None => cap,
-        }
+        hits.first()
+            .map(|h| ((h.distance as f64).sqrt(), h.item as usize))
     }
 
     /// One ICP-style update of the axis line's position for a rotation by `angle_rad` about
@@ -106,19 +110,14 @@ impl SymmetryTest {
         let m = r.to_rotation_matrix().matrix().cast::<f32>();
         let o = offset.cast::<f32>();
         let shift = o - m * o;
-        let r2 = (inlier * inlier) as f32;
         let mut sum = Vector3::<f64>::zeros();
         let mut count = 0usize;
         for p in self.probe.iter().take(n) {
             let q = m * p + shift;
-            let hits = self
-                .tree
-                .query(&[q.x, q.y, q.z])
-                .nearest_n::<SquaredEuclidean<f32>>(std::num::NonZeroUsize::MIN)
-                .within(r2)
-                .execute();
-            let Some(h) = hits.first() else { continue };
-            let Some(t) = self.target.get(h.item as usize) else {
+            let Some((_, item)) = self.nearest_within(&q, inlier) else {
+                continue;
+            };
+            let Some(t) = self.target.get(item) else {
                 continue;
             };
             sum += (Vector3::new(t[0], t[1], t[2]) - q).cast::<f64>();
