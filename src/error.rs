@@ -80,6 +80,9 @@ pub enum Error {
     /// The analysis found an inconsistency it cannot resolve.
     #[error("analysis failed: {0}")]
     Analysis(String),
+    /// Training or inference cannot go on (a non-finite loss, an unusable checkpoint, no data).
+    #[error("training: {0}")]
+    Training(String),
 }
 
 impl Error {

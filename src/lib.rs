@@ -15,6 +15,7 @@
 //! - [`landscape`]: a distance over SO(3), greedy descent, minima and their classification.
 //! - [`bop`]: BOP `models_info.json` symmetries.
 //! - [`report`]: the JSON report of `gpsym analyze`.
+//! - `train` (feature `train`, GPUs with `wgpu`): the XYZNet trainer, its losses and evaluation.
 #![warn(missing_docs)]
 
 pub mod bop;
@@ -27,6 +28,8 @@ pub mod plot;
 pub mod report;
 pub mod so3;
 pub mod symmetry;
+#[cfg(feature = "train")]
+pub mod train;
 pub mod util;
 pub mod validate;
 

@@ -1,0 +1,173 @@
+//! Training samples and batches: from prepared crops to the tensors the network and the losses
+//! take, and from the network's per-pixel outputs to the pixels a loss looks at.
+//!
+//! Entry points: [`Sample`] (one prepared crop with its ground truth, network units),
+//! [`Batch::new`] (stack samples and choose each one's loss pixels), [`gather_prediction`]
+//! (the predicted pose of each chosen pixel for the sample's own class).
+
+use burn::prelude::*;
+use nalgebra::{Matrix3, Vector3};
+
+use super::loss::PosePrediction;
+use super::model::XyzNetOutput;
+
+/// One prepared crop and its ground truth, in the network's normalised units.
+#[derive(Debug, Clone)]
+pub struct Sample {
+    /// Object id (as in the dataset); the class index is looked up from it.
+    pub obj_id: u32,
+    /// `6·R·R` values, channel-major: x, y, z (metres / r_n, centred on the crop's mean point),
+    /// then r, g, b (ImageNet-normalised).
+    pub input: Vec<f32>,
+    /// Side R of the crop.
+    pub resolution: usize,
+    /// Ground-truth rotation, model → camera.
+    pub r_m2c: Matrix3<f32>,
+    /// Ground-truth translation minus the crop centre, divided by r_n.
+    pub t_norm: Vector3<f32>,
+    /// The normalisation radius in metres (network units → metres).
+    pub r_n_m: f64,
+    /// The crop centre (mean of the masked points) in the camera frame, metres.
+    pub centre_m: Vector3<f64>,
+    /// Where the crop came from (scene, image, gt index), for reports.
+    pub origin: (u32, u32, u32),
+}
+
+impl Sample {
+    /// The valid output pixels: the x channel is non-zero at the top-left pixel of each 4×4 block
+    /// (the reference's rule). Row-major indices into the `(R/4)²` output map.
+    pub fn valid_output_pixels(&self) -> Vec<usize> {
+        let r = self.resolution;
+        let side = r / 4;
+        let mut out = Vec::new();
+        for row in 0..side {
+            for col in 0..side {
+                if self.input[(4 * row) * r + 4 * col] != 0.0 {
+                    out.push(row * side + col);
+                }
+            }
+        }
+        out
+    }
+}
+
+/// A stacked batch with the pixels each sample's loss uses.
+#[derive(Debug, Clone)]
+pub struct Batch {
+    /// `[B, 6, R, R]`.
+    pub input: Tensor<4>,
+    /// Class index of each sample.
+    pub class: Vec<usize>,
+    /// Ground-truth rotations `[B, 3, 3]`.
+    pub r_gt: Tensor<3>,
+    /// Ground-truth translations `[B, 3]` (normalised).
+    pub t_gt: Tensor<2>,
+    /// Chosen output pixels per sample `[B, S]` (padding repeats pixel 0 with weight 0).
+    pub pixels: Tensor<2, Int>,
+    /// 1 for a chosen valid pixel, 0 for padding, `[B, S]`.
+    pub weights: Tensor<2>,
+}
+
+impl Batch {
+    /// Stacks `samples` and picks at most `max_pixels` valid pixels per sample, evenly spread
+    /// over the valid ones (every k-th, deterministic). With fewer than `min_valid` valid pixels
+    /// all output pixels are used, as the reference does at inference time.
+    pub fn new(
+        samples: &[&Sample],
+        class_of: impl Fn(u32) -> usize,
+        max_pixels: usize,
+        device: &Device,
+    ) -> Batch {
+        let b = samples.len();
+        let r = samples.first().map_or(0, |s| s.resolution);
+        let side = r / 4;
+        let mut input = Vec::with_capacity(b * 6 * r * r);
+        let mut r_gt = Vec::with_capacity(b * 9);
+        let mut t_gt = Vec::with_capacity(b * 3);
+        let mut pixels = Vec::with_capacity(b * max_pixels);
+        let mut weights = Vec::with_capacity(b * max_pixels);
+        let mut class = Vec::with_capacity(b);
+        for s in samples {
+            input.extend_from_slice(&s.input);
+            for i in 0..3 {
+                for j in 0..3 {
+                    r_gt.push(s.r_m2c[(i, j)]);
+                }
+            }
+            t_gt.extend_from_slice(s.t_norm.as_slice());
+            class.push(class_of(s.obj_id));
+            let valid = s.valid_output_pixels();
+            let chosen = spread(&valid, max_pixels);
+            for k in 0..max_pixels {
+                match chosen.get(k) {
+                    Some(&p) => {
+                        pixels.push(p as i64);
+                        weights.push(1.0f32);
+                    }
+                    None => {
+                        pixels.push(0);
+                        weights.push(0.0);
+                    }
+                }
+            }
+        }
+        let _ = side;
+        Batch {
+            input: Tensor::from_data(TensorData::new(input, [b, 6, r, r]), device),
+            class,
+            r_gt: Tensor::from_data(TensorData::new(r_gt, [b, 3, 3]), device),
+            t_gt: Tensor::from_data(TensorData::new(t_gt, [b, 3]), device),
+            pixels: Tensor::from_data(TensorData::new(pixels, [b, max_pixels]), device),
+            weights: Tensor::from_data(TensorData::new(weights, [b, max_pixels]), device),
+        }
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.class.len()
+    }
+
+    /// True for an empty batch.
+    pub fn is_empty(&self) -> bool {
+        self.class.is_empty()
+    }
+}
+
+/// At most `k` elements of `valid`, evenly spread (every ⌈n/k⌉-th when there are more).
+fn spread(valid: &[usize], k: usize) -> Vec<usize> {
+    if valid.len() <= k {
+        return valid.to_vec();
+    }
+    (0..k).map(|i| valid[i * valid.len() / k]).collect()
+}
+
+/// Selects, for each sample, the class slice `class[b]` of a `[B, C·k, H, W]` head output and the
+/// pixels `[B, S]`, giving `[B, S, k]`.
+fn gather_head(head: Tensor<4>, k: usize, class: &[usize], pixels: &Tensor<2, Int>) -> Tensor<3> {
+    let [b, ck, h, w] = head.dims();
+    let c = ck / k;
+    let device = head.device();
+    let [_, s] = pixels.dims();
+    let class_idx: Vec<i64> = class
+        .iter()
+        .flat_map(|&ci| std::iter::repeat_n(ci as i64, k * h * w))
+        .collect();
+    let class_idx = Tensor::<4, Int>::from_data(TensorData::new(class_idx, [b, 1, k, h * w]), &device);
+    let per_class = head
+        .reshape([b, c, k, h * w])
+        .gather(1, class_idx)
+        .reshape([b, k, h * w]);
+    let pix = pixels.clone().unsqueeze_dim::<3>(1).expand([b, k, s]);
+    per_class.gather(2, pix).swap_dims(1, 2)
+}
+
+/// The predicted pose and confidence of every chosen pixel, for each sample's own class.
+pub fn gather_prediction(output: &XyzNetOutput, batch: &Batch) -> PosePrediction {
+    let [b, s] = batch.pixels.dims();
+    PosePrediction {
+        quaternion: gather_head(output.quaternion.clone(), 4, &batch.class, &batch.pixels),
+        translation: gather_head(output.translation.clone(), 3, &batch.class, &batch.pixels),
+        confidence: gather_head(output.confidence.clone(), 1, &batch.class, &batch.pixels)
+            .reshape([b, s]),
+    }
+}

@@ -1,0 +1,94 @@
+//! The XYZNet trainer (feature `train`; GPUs with feature `wgpu`): the ES6D network, the
+//! A(M)GPD / ADD-S / ADD losses on gpsym's own grouped primitives, training with checkpoints,
+//! and ADD(S) / A(M)GPD AUC evaluation.
+//!
+//! Entry points:
+//! - [`XyzNetConfig`] / [`XyzNet`]: the network (`gpsym model-info`).
+//! - [`ObjectSet::analyze`]: the GPs and model points of a run's objects, from their meshes.
+//! - [`Sample`], [`Batch`]: prepared crops and stacked batches.
+//! - [`LossKind`], [`pose_distance`], [`confidence_weighted`]: the differentiable losses.
+//! - [`TrainConfig`], [`train`], [`RunDir`]: `gpsym train`.
+//! - [`predict`], [`evaluate`], [`auc`]: `gpsym eval` and `gpsym predict`.
+//! - [`BackendKind::device`]: the CPU (burn-flex) or wgpu device the same code runs on.
+//!
+//! Units: the network works in the reference's normalised units (metres divided by r_n, 0.10 m
+//! for T-LESS and 0.15 m for YCB-V); [`ObjectModel`] keeps metres; reports give metres or mm as
+//! their field names say.
+
+mod batch;
+mod eval;
+mod loss;
+mod model;
+mod objects;
+mod training;
+
+pub use batch::{gather_prediction, Batch, Sample};
+pub use eval::{auc, distances, evaluate, ground_truth, predict, AucRow, EvalReport, Prediction};
+pub use loss::{
+    confidence_weighted, pose_distance, quaternion_to_matrix, LossKind, LossTargets,
+    PosePrediction,
+};
+pub use model::{XyzNet, XyzNetConfig, XyzNetOutput};
+pub use objects::{ObjectModel, ObjectSet};
+pub use training::{train, MetricsLine, Quiet, RunDir, TrainConfig, TrainObserver, TrainSummary};
+
+pub use burn::tensor::Device;
+
+use crate::error::{Error, Result};
+
+/// Which burn backend runs the network.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BackendKind {
+    /// burn-flex, the pure-Rust multi-threaded CPU backend.
+    Cpu,
+    /// burn-wgpu (Vulkan, Metal, DX12 or OpenGL; Mesa's lavapipe on CPU-only machines).
+    Wgpu,
+}
+
+impl std::str::FromStr for BackendKind {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "cpu" | "flex" => Ok(BackendKind::Cpu),
+            "wgpu" | "gpu" => Ok(BackendKind::Wgpu),
+            other => Err(format!("unknown backend `{other}` (expected cpu or wgpu)")),
+        }
+    }
+}
+
+impl BackendKind {
+    /// The plain (non-autodiff) device of this backend.
+    pub fn device(self) -> Result<Device> {
+        match self {
+            BackendKind::Cpu => Ok(Device::flex()),
+            #[cfg(feature = "wgpu")]
+            BackendKind::Wgpu => Ok(Device::wgpu(burn::tensor::DeviceKind::DefaultDevice)),
+            #[cfg(not(feature = "wgpu"))]
+            BackendKind::Wgpu => Err(Error::InvalidOption(
+                "this gpsym was built without the `wgpu` feature (cargo build --features wgpu)"
+                    .into(),
+            )),
+        }
+    }
+}
+
+/// Learnable parameters of the full-size network (width 1, 128×128) for `num_classes` classes.
+///
+/// ```
+/// // The reference's count for T-LESS (30 classes), checked layer by layer in
+/// // es6d-reference §4.3: 13,729,536 + 314,752 + 4,562,160.
+/// assert_eq!(gpsym::train::parameter_count(30, 1.0), 18_606_448);
+/// assert_eq!(gpsym::train::parameter_count(21, 1.0), 18_597_160);
+/// ```
+pub fn parameter_count(num_classes: usize, width_mult: f64) -> usize {
+    use burn::module::Module;
+    let device = Device::flex();
+    XyzNetConfig::new(num_classes)
+        .with_width_mult(width_mult)
+        .init(&device)
+        .num_params()
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,251 @@
+use std::path::Path;
+
+use approx::assert_relative_eq;
+use burn::prelude::*;
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+
+use super::*;
+use crate::report::{analyze_file, ReportOptions};
+
+const R_N_M: f64 = 0.1;
+
+fn asset(name: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets").join(name)
+}
+
+/// (object model, symmetry set) of a bundled toy.
+fn toy(name: &str) -> (ObjectModel, crate::symmetry::SymmetrySet, f64) {
+    let analysed = analyze_file(&asset(name), &ReportOptions::default()).expect("toy analyses");
+    let to_m = analysed.report.unit.to_mm() / 1000.0;
+    let set = analysed.symmetry.set.clone();
+    (ObjectModel::from_analysed(1, &analysed, 256), set, to_m)
+}
+
+fn random_rotation(rng: &mut impl Rng) -> UnitQuaternion<f64> {
+    let q = nalgebra::Quaternion::new(
+        rng.random_range(-1.0..1.0),
+        rng.random_range(-1.0..1.0),
+        rng.random_range(-1.0..1.0),
+        rng.random_range(-1.0..1.0),
+    );
+    UnitQuaternion::from_quaternion(q)
+}
+
+/// Distances (normalised units) of predicted poses `preds` to the ground truth `gt`.
+fn distances_of(kind: LossKind, object: &ObjectModel, gt: &Isometry3<f64>, preds: &[Isometry3<f64>]) -> Vec<f32> {
+    let device = Device::flex();
+    let targets = LossTargets::from_object(
+        &object.gp_normalised(R_N_M),
+        object.metric(),
+        &object.points_normalised(R_N_M, 256),
+        &device,
+    );
+    let s = preds.len();
+    let mut q = Vec::new();
+    let mut t = Vec::new();
+    for p in preds {
+        let r = p.rotation;
+        q.extend([r.w as f32, r.i as f32, r.j as f32, r.k as f32]);
+        t.extend((p.translation.vector / R_N_M).iter().map(|x| *x as f32));
+    }
+    let prediction = PosePrediction {
+        quaternion: Tensor::from_data(TensorData::new(q, [1, s, 4]), &device),
+        translation: Tensor::from_data(TensorData::new(t, [1, s, 3]), &device),
+        confidence: Tensor::ones([1, s], &device),
+    };
+    let m = gt.rotation.to_rotation_matrix();
+    let r_gt: Vec<f32> = (0..9).map(|i| m[(i / 3, i % 3)] as f32).collect();
+    let t_gt: Vec<f32> = (gt.translation.vector / R_N_M).iter().map(|x| *x as f32).collect();
+    let d = pose_distance(
+        kind,
+        &targets,
+        &prediction,
+        Tensor::from_data(TensorData::new(r_gt, [1, 3, 3]), &device),
+        Tensor::from_data(TensorData::new(t_gt, [1, 3]), &device),
+    );
+    d.into_data().into_vec::<f32>().expect("f32 data")
+}
+
+/// The ground truth composed with a model-frame symmetry x ↦ R_S (x − c) + c.
+fn compose(gt: &Isometry3<f64>, s: &UnitQuaternion<f64>, centre_m: &Point3<f64>) -> Isometry3<f64> {
+    let about_centre = Isometry3::from_parts(Translation3::from(centre_m.coords - s * centre_m.coords), *s);
+    gt * about_centre
+}
+
+fn symmetric_rotations(set: &crate::symmetry::SymmetrySet, rng: &mut impl Rng) -> Vec<UnitQuaternion<f64>> {
+    let mut out = set.discrete.clone();
+    if let Some(axis) = set.continuous_axis {
+        for d in set.discrete.clone() {
+            for _ in 0..4 {
+                let angle = rng.random_range(0.0..std::f64::consts::TAU);
+                out.push(UnitQuaternion::from_axis_angle(&axis, angle) * d);
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn amgpd_loss_is_zero_at_every_symmetric_pose_and_positive_elsewhere() {
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(3);
+    for name in ["cube.ply", "square_pyramid.ply", "cylinder.ply", "cone.ply", "asymmetric.ply"] {
+        let (object, set, to_m) = toy(name);
+        let centre_m = Point3::from(set.center.coords * to_m);
+        let gt = Isometry3::from_parts(
+            Translation3::new(0.05, -0.02, 0.7),
+            random_rotation(&mut rng),
+        );
+        let sym = symmetric_rotations(&set, &mut rng);
+        let preds: Vec<Isometry3<f64>> = sym.iter().map(|s| compose(&gt, s, &centre_m)).collect();
+        let d = distances_of(LossKind::Amgpd, &object, &gt, &preds);
+        for (s, d) in sym.iter().zip(&d) {
+            assert!(*d < 2e-4, "{name}: A(M)GPD {d} at the symmetric pose {s:?}");
+        }
+        // Rotations far from the symmetry set give a clearly positive loss.
+        let mut far = Vec::new();
+        while far.len() < 20 {
+            let r = random_rotation(&mut rng);
+            if set.distance_rad(&r) > 20f64.to_radians() {
+                far.push(compose(&gt, &r, &centre_m));
+            }
+        }
+        let d = distances_of(LossKind::Amgpd, &object, &gt, &far);
+        assert!(d.iter().all(|x| *x > 1e-2), "{name}: {d:?}");
+    }
+}
+
+#[test]
+fn adds_loss_is_zero_at_symmetric_poses_and_add_is_not() {
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(5);
+    let (object, set, to_m) = toy("cube.ply");
+    let centre_m = Point3::from(set.center.coords * to_m);
+    let gt = Isometry3::from_parts(Translation3::new(0.0, 0.0, 0.8), random_rotation(&mut rng));
+    let quarter = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2);
+    let pred = compose(&gt, &quarter, &centre_m);
+    // ADD-S on 256 surface points is only near zero (the sample is not itself symmetric).
+    let adds = distances_of(LossKind::Adds, &object, &gt, &[pred])[0];
+    let add = distances_of(LossKind::Add, &object, &gt, &[pred])[0];
+    assert!(adds < 0.03, "ADD-S {adds}");
+    assert!(add > 0.2, "ADD {add}");
+}
+
+#[test]
+fn quaternion_to_matrix_matches_nalgebra() {
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(9);
+    let device = Device::flex();
+    for _ in 0..10 {
+        let q = random_rotation(&mut rng);
+        // Unnormalised input: the conversion normalises.
+        let raw = [q.w * 2.5, q.i * 2.5, q.j * 2.5, q.k * 2.5].map(|x| x as f32);
+        let m = quaternion_to_matrix(Tensor::from_data(TensorData::new(raw.to_vec(), [1, 1, 4]), &device));
+        let m = m.into_data().into_vec::<f32>().expect("f32");
+        let want = q.to_rotation_matrix();
+        for i in 0..9 {
+            assert_relative_eq!(m[i] as f64, want[(i / 3, i % 3)], epsilon = 1e-5);
+        }
+    }
+}
+
+/// Sum of A(M)GPD distances as a function of the raw prediction parameters (for finite
+/// differences), evaluated on `device`.
+fn loss_of(params: &[f32], object: &ObjectModel, device: &Device) -> Tensor<1> {
+    let targets = LossTargets::from_object(
+        &object.gp_normalised(R_N_M),
+        object.metric(),
+        &object.points_normalised(R_N_M, 64),
+        device,
+    );
+    let p = Tensor::<1>::from_data(TensorData::new(params.to_vec(), [7]), device).require_grad();
+    let prediction = PosePrediction {
+        quaternion: p.clone().narrow(0, 0, 4).reshape([1, 1, 4]),
+        translation: p.narrow(0, 4, 3).reshape([1, 1, 3]),
+        confidence: Tensor::ones([1, 1], device),
+    };
+    let r_gt = Tensor::<3>::from_data(
+        TensorData::new(vec![1.0f32, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0], [1, 3, 3]),
+        device,
+    );
+    let t_gt = Tensor::<2>::from_data(TensorData::new(vec![0.0f32, 0.0, 0.0], [1, 3]), device);
+    pose_distance(LossKind::Amgpd, &targets, &prediction, r_gt, t_gt).reshape([1])
+}
+
+#[test]
+fn amgpd_gradients_match_finite_differences() {
+    // A generic pose (away from the min/max switching points of the GP distance).
+    let params = [0.9f32, 0.3, -0.2, 0.25, 0.1, -0.05, 0.08];
+    for name in ["square_pyramid.ply", "asymmetric.ply"] {
+        let (object, _, _) = toy(name);
+        let ad = Device::flex().autodiff();
+        let targets = LossTargets::from_object(
+            &object.gp_normalised(R_N_M),
+            object.metric(),
+            &object.points_normalised(R_N_M, 64),
+            &ad,
+        );
+        let p = Tensor::<1>::from_data(TensorData::new(params.to_vec(), [7]), &ad).require_grad();
+        let prediction = PosePrediction {
+            quaternion: p.clone().narrow(0, 0, 4).reshape([1, 1, 4]),
+            translation: p.clone().narrow(0, 4, 3).reshape([1, 1, 3]),
+            confidence: Tensor::ones([1, 1], &ad),
+        };
+        let eye = TensorData::new(vec![1.0f32, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0], [1, 3, 3]);
+        let d = pose_distance(
+            LossKind::Amgpd,
+            &targets,
+            &prediction,
+            Tensor::from_data(eye, &ad),
+            Tensor::from_data(TensorData::new(vec![0.0f32; 3], [1, 3]), &ad),
+        );
+        let grads = d.sum().backward();
+        let g = p.grad(&grads).expect("gradient of the parameters");
+        let g = g.into_data().into_vec::<f32>().expect("f32");
+
+        let plain = Device::flex();
+        let eps = 1e-3f32;
+        for i in 0..7 {
+            let mut up = params;
+            let mut down = params;
+            up[i] += eps;
+            down[i] -= eps;
+            let f = |x: &[f32]| loss_of(x, &object, &plain).into_scalar::<f32>();
+            let fd = (f(&up) - f(&down)) / (2.0 * eps);
+            assert!(
+                (fd - g[i]).abs() <= 2e-3 + 2e-2 * fd.abs(),
+                "{name}: d/dp{i}: autodiff {} vs finite difference {fd}",
+                g[i]
+            );
+        }
+    }
+}
+
+#[test]
+fn confidence_weighting_ignores_padding_and_rewards_confidence() {
+    let device = Device::flex();
+    let d = Tensor::<2>::from_data(TensorData::new(vec![0.5f32, 0.1, 9.0], [1, 3]), &device);
+    let c = Tensor::<2>::from_data(TensorData::new(vec![0.5f32, 1.0, 0.5], [1, 3]), &device);
+    let w = Tensor::<2>::from_data(TensorData::new(vec![1.0f32, 1.0, 0.0], [1, 3]), &device);
+    let l = confidence_weighted(d, c, w, 0.01).into_scalar::<f32>();
+    let want = ((0.5 * 0.5 - 0.01 * 0.5f32.ln()) + 0.1) / 2.0;
+    assert_relative_eq!(l, want, epsilon = 1e-6);
+}
+
+#[test]
+fn small_network_shapes_follow_the_layer_table() {
+    let device = Device::flex();
+    let net = XyzNetConfig::new(3).with_width_mult(0.125).with_resolution(64).init(&device);
+    let input = Tensor::<4>::zeros([2, 6, 64, 64], &device);
+    let out = net.forward(input);
+    assert_eq!(out.translation.dims(), [2, 9, 16, 16]);
+    assert_eq!(out.quaternion.dims(), [2, 12, 16, 16]);
+    assert_eq!(out.confidence.dims(), [2, 3, 16, 16]);
+}
+
+#[test]
+fn learning_rate_warms_up_then_drops_tenfold() {
+    let c = TrainConfig::new(LossKind::Amgpd).with_steps(1000).with_learning_rate(0.002);
+    assert_relative_eq!(c.learning_rate_at(0), 0.0002, epsilon = 1e-12);
+    assert_relative_eq!(c.learning_rate_at(100), 0.002, epsilon = 1e-12);
+    assert_relative_eq!(c.learning_rate_at(499), 0.002, epsilon = 1e-12);
+    assert_relative_eq!(c.learning_rate_at(500), 0.0002, epsilon = 1e-12);
+}
