@@ -15,6 +15,9 @@
 //! - [`landscape`]: a distance over SO(3), greedy descent, minima and their classification.
 //! - [`bop`]: BOP `models_info.json` symmetries.
 //! - [`report`]: the JSON report of `gpsym analyze`.
+//! - [`render`]: CPU rasteriser for synthetic RGB-D images with instance masks.
+//! - [`data`]: ES6D training crops from BOP scenes, and their augmentation.
+//! - [`synth`]: the synthetic BOP dataset generator of `gpsym synth`.
 #![warn(missing_docs)]
 
 pub mod bop;
@@ -24,6 +27,7 @@ pub mod landscape;
 pub mod mesh;
 pub mod metric;
 pub mod plot;
+pub mod render;
 pub mod report;
 pub mod so3;
 pub mod symmetry;
