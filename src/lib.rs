@@ -21,6 +21,7 @@
 #![warn(missing_docs)]
 
 pub mod bop;
+pub mod data;
 pub mod error;
 pub mod gp;
 pub mod landscape;

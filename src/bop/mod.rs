@@ -2,6 +2,12 @@
 //!
 //! Entry points: [`ModelsInfo::load`], [`ModelsInfo::from_reports`], [`ModelsInfo::write`],
 //! [`compare`] (the agreement table of `gpsym analyze --compare`).
+//! Scene datasets (`scene_gt.json`, `rgb/`, `depth/`, masks): [`scene`].
+
+mod image_io;
+pub mod scene;
+
+pub use scene::{model_paths, BopDataset, Frame, GtRecord, ImageRecord, SceneWriter};
 
 use crate::report::{AnalyzeReport, BopContinuous};
 use crate::{Error, Result};
