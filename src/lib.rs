@@ -15,16 +15,21 @@
 //! - [`landscape`]: a distance over SO(3), greedy descent, minima and their classification.
 //! - [`bop`]: BOP `models_info.json` symmetries.
 //! - [`report`]: the JSON report of `gpsym analyze`.
+//! - [`render`]: CPU rasteriser for synthetic RGB-D images with instance masks.
+//! - [`data`]: ES6D training crops from BOP scenes, and their augmentation.
+//! - [`synth`]: the synthetic BOP dataset generator of `gpsym synth`.
 //! - `train` (feature `train`, GPUs with `wgpu`): the XYZNet trainer, its losses and evaluation.
 #![warn(missing_docs)]
 
 pub mod bop;
+pub mod data;
 pub mod error;
 pub mod gp;
 pub mod landscape;
 pub mod mesh;
 pub mod metric;
 pub mod plot;
+pub mod render;
 pub mod report;
 pub mod so3;
 pub mod symmetry;
