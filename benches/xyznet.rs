@@ -33,11 +33,13 @@ fn synthetic_sample(resolution: usize, seed: u32) -> Sample {
     // A textured disc of xyz points in the crop centre; enough for a realistic loss graph.
     let r = resolution;
     let mut input = vec![0.0f32; 6 * r * r];
+    let mut mask = vec![0.0f32; r * r];
     for v in 0..r {
         for u in 0..r {
             let (x, y) = (u as f32 / r as f32 - 0.5, v as f32 / r as f32 - 0.5);
             if x * x + y * y < 0.16 {
                 let i = v * r + u;
+                mask[i] = 1.0;
                 input[i] = x;
                 input[r * r + i] = y;
                 input[2 * r * r + i] = 0.1 * (x * 7.0 + seed as f32).sin();
@@ -50,12 +52,16 @@ fn synthetic_sample(resolution: usize, seed: u32) -> Sample {
     Sample {
         obj_id: 1,
         input,
+        mask,
         resolution: r,
         r_m2c: nalgebra::Matrix3::identity(),
         t_norm: nalgebra::Vector3::new(0.0, 0.0, 0.1),
         r_n_m: 0.1,
         centre_m: nalgebra::Vector3::new(0.0, 0.0, 0.7),
-        origin: (0, seed, 0),
+        scene_id: 0,
+        im_id: seed,
+        gt_index: 0,
+        window: [0, 0, r],
     }
 }
 

@@ -13,6 +13,8 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+mod train_cli;
+
 #[derive(Parser)]
 #[command(
     name = "gpsym",
@@ -43,6 +45,14 @@ enum Command {
         #[arg(long, default_value_t = 3)]
         repeat: usize,
     },
+    /// Print the XYZNet parameter count (feature `train`).
+    ModelInfo(train_cli::ModelInfoArgs),
+    /// Train XYZNet with the A(M)GPD, ADD-S or ADD loss on a BOP-format dataset (feature `train`).
+    Train(train_cli::TrainArgs),
+    /// Evaluate a trained run: ADD-S, ADD(S) and A(M)GPD AUC per object and overall.
+    Eval(train_cli::EvalArgs),
+    /// Predict the pose of one object instance of one image with a trained run.
+    Predict(train_cli::PredictArgs),
     /// Write the bundled toy models (one per category plus an asymmetric one) as PLY files.
     Assets {
         /// Output directory.
@@ -157,6 +167,10 @@ fn main() -> ExitCode {
         Command::Assets { out } => run_assets(&out),
         Command::Validate(v) => run_validate(v),
         Command::Bench { paths, repeat } => run_bench(&paths, repeat),
+        Command::ModelInfo(a) => train_cli::model_info(a),
+        Command::Train(a) => train_cli::train(a),
+        Command::Eval(a) => train_cli::eval(a),
+        Command::Predict(a) => train_cli::predict(a),
     };
     match result {
         Ok(code) => code,

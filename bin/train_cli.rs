@@ -208,28 +208,47 @@ mod imp {
     pub fn train(a: TrainArgs) -> Result<ExitCode> {
         let loss: LossKind = a.loss.parse().map_err(|e: String| anyhow!(e))?;
         let device = backend(&a.backend)?;
-        let ids = (!a.objects.is_empty()).then_some(a.objects.as_slice());
-        let meshes = gpsym::bop::model_paths(&a.models)?;
-        let data = gpsym::train::load_samples(&a.data, ids, a.resolution, a.r_n, &meshes)?;
+        let dataset = gpsym::bop::BopDataset::open(&a.data)?;
+        let ids = if a.objects.is_empty() {
+            gpsym::train::object_ids(&dataset)
+        } else {
+            let mut ids = a.objects.clone();
+            ids.sort_unstable();
+            ids.dedup();
+            ids
+        };
+        if ids.is_empty() {
+            bail!("{}: the dataset annotates no objects", a.data.display());
+        }
         let run = RunDir::new(&a.out);
         let objects = if a.resume && run.objects().exists() {
             ObjectSet::load(&run.objects())?
         } else {
-            let wanted: std::collections::BTreeMap<u32, PathBuf> = meshes
-                .iter()
-                .filter(|(id, _)| data.obj_ids.contains(id))
-                .map(|(id, p)| (*id, p.clone()))
-                .collect();
+            let meshes = gpsym::bop::model_paths(&a.models)?;
+            let mut wanted = std::collections::BTreeMap::new();
+            for id in &ids {
+                let mesh = meshes.get(id).with_context(|| {
+                    format!("{}: no model for object {id}", a.models.display())
+                })?;
+                wanted.insert(*id, mesh.clone());
+            }
             eprintln!("analysing {} object model(s) for their grouped primitives", wanted.len());
             ObjectSet::analyze(&wanted, 1000)?
         };
+        let r_n_m = match (a.resume, a.r_n) {
+            (true, _) if run.config().exists() => run.load_config()?.r_n_m,
+            (_, Some(r)) => r,
+            _ => gpsym::train::default_r_n_m(&objects),
+        };
+        let opts = gpsym::train::crop_options(a.resolution, r_n_m);
+        let data = gpsym::train::load_samples(&a.data, &ids, &opts)?;
         let config = TrainConfig::new(loss)
             .with_steps(a.steps)
             .with_batch_size(a.batch_size)
             .with_learning_rate(a.lr)
             .with_width_mult(a.width_mult)
             .with_resolution(a.resolution)
-            .with_r_n_m(data.r_n_m)
+            .with_r_n_m(r_n_m)
             .with_seed(a.seed)
             .with_log_every(a.log_every)
             .with_checkpoint_every(a.checkpoint_every)
@@ -249,14 +268,16 @@ mod imp {
             );
             pb
         };
-        eprintln!(
-            "training on {} crops of object(s) {:?} ({} skipped: {:?}), loss {:?}",
-            data.samples.len(),
-            data.obj_ids,
-            data.skipped.values().sum::<usize>(),
-            data.skipped,
-            loss
-        );
+        if !quiet {
+            eprintln!(
+                "training on {} crops of object(s) {:?} (skipped: {:?}), loss {:?}, r_n {} m",
+                data.samples.len(),
+                ids,
+                data.skipped,
+                loss,
+                r_n_m
+            );
+        }
         let mut bar = Bar(pb);
         let summary = run_train(&config, &objects, &data.samples, &run, a.resume, &device, &mut bar)
             .with_context(|| format!("training run {}", a.out.display()))?;
@@ -281,7 +302,8 @@ mod imp {
         let run = RunDir::new(&a.run);
         let (net, config, objects) = run.load_network(&device)?;
         let ids: Vec<u32> = objects.objects.iter().map(|o| o.obj_id).collect();
-        let data = gpsym::train::load_samples_for_eval(&a.data, &ids, &config)?;
+        let opts = gpsym::train::crop_options(config.resolution, config.r_n_m);
+        let data = gpsym::train::load_samples(&a.data, &ids, &opts)?;
         if data.samples.is_empty() {
             bail!("{}: no usable crops of objects {:?}", a.data.display(), ids);
         }
@@ -315,7 +337,8 @@ mod imp {
         let device = backend(&a.backend)?;
         let run = RunDir::new(&a.run);
         let (net, config, objects) = run.load_network(&device)?;
-        let sample = gpsym::train::load_one_sample(&a.data, a.scene, a.image, a.gt, &config)?;
+        let opts = gpsym::train::crop_options(config.resolution, config.r_n_m);
+        let sample = gpsym::train::load_one_sample(&a.data, a.scene, a.image, a.gt, &opts)?;
         let (preds, ms) = run_predict(&net, &objects, std::slice::from_ref(&sample), 1, &device);
         let pred = preds.into_iter().next().context("no prediction")?;
         let (add, adds, gp) = gpsym::train::distances(&objects, &sample, &pred)

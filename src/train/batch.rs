@@ -1,54 +1,33 @@
 //! Training samples and batches: from prepared crops to the tensors the network and the losses
 //! take, and from the network's per-pixel outputs to the pixels a loss looks at.
 //!
-//! Entry points: [`Sample`] (one prepared crop with its ground truth, network units),
+//! Entry points: [`Sample`] (a prepared crop, [`crate::data::Crop`]), [`valid_output_pixels`],
 //! [`Batch::new`] (stack samples and choose each one's loss pixels), [`gather_prediction`]
 //! (the predicted pose of each chosen pixel for the sample's own class).
 
 use burn::prelude::*;
-use nalgebra::{Matrix3, Vector3};
 
 use super::loss::PosePrediction;
 use super::model::XyzNetOutput;
 
-/// One prepared crop and its ground truth, in the network's normalised units.
-#[derive(Debug, Clone)]
-pub struct Sample {
-    /// Object id (as in the dataset); the class index is looked up from it.
-    pub obj_id: u32,
-    /// `6·R·R` values, channel-major: x, y, z (metres / r_n, centred on the crop's mean point),
-    /// then r, g, b (ImageNet-normalised).
-    pub input: Vec<f32>,
-    /// Side R of the crop.
-    pub resolution: usize,
-    /// Ground-truth rotation, model → camera.
-    pub r_m2c: Matrix3<f32>,
-    /// Ground-truth translation minus the crop centre, divided by r_n.
-    pub t_norm: Vector3<f32>,
-    /// The normalisation radius in metres (network units → metres).
-    pub r_n_m: f64,
-    /// The crop centre (mean of the masked points) in the camera frame, metres.
-    pub centre_m: Vector3<f64>,
-    /// Where the crop came from (scene, image, gt index), for reports.
-    pub origin: (u32, u32, u32),
-}
+/// The training sample is the data module's crop.
+pub use crate::data::Crop as Sample;
 
-impl Sample {
-    /// The valid output pixels: the x channel is non-zero at the top-left pixel of each 4×4 block
-    /// (the reference's rule). Row-major indices into the `(R/4)²` output map.
-    pub fn valid_output_pixels(&self) -> Vec<usize> {
-        let r = self.resolution;
-        let side = r / 4;
-        let mut out = Vec::new();
-        for row in 0..side {
-            for col in 0..side {
-                if self.input[(4 * row) * r + 4 * col] != 0.0 {
-                    out.push(row * side + col);
-                }
+/// The valid output pixels of a crop: the mask at the top-left pixel of each 4×4 block (the
+/// reference tests the x channel for non-zero there, the same pixels up to points exactly on the
+/// x = 0 plane). Row-major indices into the `(R/4)²` output map.
+pub fn valid_output_pixels(crop: &Sample) -> Vec<usize> {
+    let r = crop.resolution;
+    let side = r / 4;
+    let mut out = Vec::new();
+    for row in 0..side {
+        for col in 0..side {
+            if crop.mask.get((4 * row) * r + 4 * col).is_some_and(|m| *m > 0.5) {
+                out.push(row * side + col);
             }
         }
-        out
     }
+    out
 }
 
 /// A stacked batch with the pixels each sample's loss uses.
@@ -80,7 +59,6 @@ impl Batch {
     ) -> Batch {
         let b = samples.len();
         let r = samples.first().map_or(0, |s| s.resolution);
-        let side = r / 4;
         let mut input = Vec::with_capacity(b * 6 * r * r);
         let mut r_gt = Vec::with_capacity(b * 9);
         let mut t_gt = Vec::with_capacity(b * 3);
@@ -96,7 +74,7 @@ impl Batch {
             }
             t_gt.extend_from_slice(s.t_norm.as_slice());
             class.push(class_of(s.obj_id));
-            let valid = s.valid_output_pixels();
+            let valid = valid_output_pixels(s);
             let chosen = spread(&valid, max_pixels);
             for k in 0..max_pixels {
                 match chosen.get(k) {
@@ -111,7 +89,6 @@ impl Batch {
                 }
             }
         }
-        let _ = side;
         Batch {
             input: Tensor::from_data(TensorData::new(input, [b, 6, r, r]), device),
             class,

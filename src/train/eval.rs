@@ -11,7 +11,7 @@ use burn::prelude::*;
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use serde::Serialize;
 
-use super::batch::Sample;
+use super::batch::{valid_output_pixels, Sample};
 use super::model::XyzNet;
 use super::objects::ObjectSet;
 use crate::metric::{add, adds_directed, amgpd};
@@ -44,8 +44,7 @@ impl Prediction {
 pub fn ground_truth(sample: &Sample) -> Isometry3<f64> {
     let m: Matrix3<f64> = sample.r_m2c.cast();
     let r = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(m));
-    let t = sample.t_norm.cast::<f64>() * sample.r_n_m + sample.centre_m;
-    Isometry3::from_parts(Translation3::from(t), r)
+    Isometry3::from_parts(Translation3::from(sample.t_m2c_m()), r)
 }
 
 /// Predicts a pose for every sample (batches of `batch_size`), with the mean wall time per
@@ -76,7 +75,7 @@ pub fn predict(
         let conf = to_vec(output.confidence);
         for (i, s) in chunk.iter().enumerate() {
             let class = objects.class_of(s.obj_id).unwrap_or(0);
-            let mut candidates = s.valid_output_pixels();
+            let mut candidates = valid_output_pixels(s);
             if candidates.len() < 32 {
                 candidates = (0..hw).collect();
             }

@@ -5,7 +5,7 @@
 //! Entry points:
 //! - [`XyzNetConfig`] / [`XyzNet`]: the network (`gpsym model-info`).
 //! - [`ObjectSet::analyze`]: the GPs and model points of a run's objects, from their meshes.
-//! - [`Sample`], [`Batch`]: prepared crops and stacked batches.
+//! - [`load_samples`], [`Sample`], [`Batch`]: crops from a BOP split, stacked batches.
 //! - [`LossKind`], [`pose_distance`], [`confidence_weighted`]: the differentiable losses.
 //! - [`TrainConfig`], [`train`], [`RunDir`]: `gpsym train`.
 //! - [`predict`], [`evaluate`], [`auc`]: `gpsym eval` and `gpsym predict`.
@@ -16,13 +16,15 @@
 //! their field names say.
 
 mod batch;
+mod dataset;
 mod eval;
 mod loss;
 mod model;
 mod objects;
 mod training;
 
-pub use batch::{gather_prediction, Batch, Sample};
+pub use batch::{gather_prediction, valid_output_pixels, Batch, Sample};
+pub use dataset::{crop_options, default_r_n_m, load_one_sample, load_samples, object_ids, SampleSet};
 pub use eval::{auc, distances, evaluate, ground_truth, predict, AucRow, EvalReport, Prediction};
 pub use loss::{
     confidence_weighted, pose_distance, quaternion_to_matrix, LossKind, LossTargets,

@@ -24,6 +24,7 @@ use super::batch::{gather_prediction, Batch, Sample};
 use super::loss::{confidence_weighted, pose_distance, LossKind, LossTargets};
 use super::model::{XyzNet, XyzNetConfig};
 use super::objects::ObjectSet;
+use crate::data::{augment, AugmentOptions};
 use crate::error::{Error, Result};
 
 /// Every setting of a training run (saved as `config.json`).
@@ -394,6 +395,28 @@ pub fn train(
             .take(config.batch_size)
             .map(|&i| &samples[i])
             .collect();
+        // Augmentation draws from a generator seeded by (seed, step), so a resumed run sees the
+        // same batches as an uninterrupted one.
+        let augmented: Vec<Sample> = if config.augment {
+            let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(
+                config.seed.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ step as u64,
+            );
+            chosen
+                .iter()
+                .map(|s| {
+                    let mut c = (*s).clone();
+                    augment(&mut c, &mut rng, &AugmentOptions::default());
+                    c
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let chosen: Vec<&Sample> = if config.augment {
+            augmented.iter().collect()
+        } else {
+            chosen
+        };
         let batch = Batch::new(&chosen, class_of, config.max_pixels, &ad);
         let (loss, dist) = batch_loss(&net, &batch, &targets, config.loss, config.confidence_weight);
         let loss_value: f64 = loss.clone().into_scalar::<f32>() as f64;

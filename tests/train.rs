@@ -1,0 +1,115 @@
+//! End to end through the CLI: `gpsym synth` → `gpsym train` → `gpsym eval` / `gpsym predict`,
+//! on a T-LESS model from ../shared. Needs the `train` feature.
+#![cfg(feature = "train")]
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+
+fn gpsym(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_gpsym"))
+        .args(args)
+        .output()
+        .expect("gpsym runs")
+}
+
+fn ok(args: &[&str]) -> String {
+    let out = gpsym(args);
+    assert!(
+        out.status.success(),
+        "gpsym {args:?} failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+fn losses(run: &Path) -> Vec<(usize, f64)> {
+    let text = std::fs::read_to_string(run.join("metrics.jsonl")).expect("metrics.jsonl");
+    text.lines()
+        .map(|l| {
+            let v: serde_json::Value = serde_json::from_str(l).expect("a JSON line");
+            (
+                v["step"].as_u64().expect("step") as usize,
+                v["loss"].as_f64().expect("loss"),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn a_small_xyznet_overfits_a_handful_of_synthetic_crops_then_evaluates_and_resumes() {
+    let models = common::tless_models();
+    let models = models.to_str().expect("utf-8 path");
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let data = tmp.path().join("data");
+    let run = tmp.path().join("run");
+    let (data_s, run_s) = (data.to_str().unwrap(), run.to_str().unwrap());
+    // T-LESS obj 5: category 2 (a 2-fold axis), so the loss is MGPD.
+    ok(&["synth", "--models", models, "--objects", "5", "--images", "4", "--seed", "1", "--out", data_s]);
+    ok(&[
+        "train", "--data", data_s, "--models", models, "--objects", "5", "--loss", "amgpd",
+        "--steps", "150", "--batch-size", "4", "--width-mult", "0.125", "--resolution", "64",
+        "--seed", "1", "--no-augment", "--log-every", "10", "--checkpoint-every", "50",
+        "--out", run_s,
+    ]);
+    let l = losses(&run);
+    assert_eq!(l.last().map(|x| x.0), Some(150));
+    let first = l[0].1;
+    let last = l.last().unwrap().1;
+    assert!(
+        last * 10.0 <= first,
+        "the loss fell only from {first} to {last} (need 10×): {l:?}"
+    );
+
+    let report: serde_json::Value =
+        serde_json::from_str(&ok(&["eval", "--run", run_s, "--data", data_s, "--json", "-"])).expect("eval JSON");
+    for key in ["adds_auc", "add_or_adds_auc", "amgpd_auc"] {
+        let v = report[key].as_f64().unwrap_or(-1.0);
+        assert!((0.0..=100.0).contains(&v), "{key} = {v}");
+    }
+    assert_eq!(report["per_object"][0]["obj_id"], 5);
+    assert_eq!(report["samples"], report["per_object"][0]["samples"]);
+    // Overfitted on exactly these crops: the training crops themselves are recovered well.
+    assert!(report["amgpd_auc"].as_f64().unwrap() > 50.0, "{report}");
+
+    let pred: serde_json::Value =
+        serde_json::from_str(&ok(&["predict", "--run", run_s, "--data", data_s, "--image", "0"])).expect("predict JSON");
+    assert_eq!(pred["prediction"]["obj_id"], 5);
+
+    // Resume: 20 more steps continue the log from step 150.
+    ok(&[
+        "train", "--data", data_s, "--models", models, "--objects", "5", "--loss", "amgpd",
+        "--steps", "170", "--batch-size", "4", "--width-mult", "0.125", "--resolution", "64",
+        "--seed", "1", "--no-augment", "--log-every", "10", "--out", run_s, "--resume",
+    ]);
+    let l2 = losses(&run);
+    assert_eq!(&l2[..l.len()], &l[..]);
+    assert_eq!(l2.iter().map(|x| x.0).collect::<Vec<_>>().last(), Some(&170));
+    assert_eq!(l2[l.len()].0, 160);
+}
+
+#[test]
+fn a_diverging_run_stops_with_a_clear_message() {
+    let models = common::tless_models();
+    let models = models.to_str().expect("utf-8 path");
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let data = tmp.path().join("data");
+    let (data_s, run_s) = (data.to_str().unwrap(), tmp.path().join("run"));
+    ok(&["synth", "--models", models, "--objects", "5", "--images", "2", "--seed", "2", "--out", data_s]);
+    let out = gpsym(&[
+        "train", "--data", data_s, "--models", models, "--loss", "adds", "--steps", "50",
+        "--batch-size", "2", "--width-mult", "0.125", "--resolution", "64", "--lr", "1e30",
+        "--out", run_s.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("stopped instead of training on garbage"), "{err}");
+}
+
+#[test]
+fn model_info_reports_the_reference_parameter_count() {
+    let v: serde_json::Value =
+        serde_json::from_str(&ok(&["model-info", "--classes", "30", "--json", "-"])).expect("JSON");
+    assert_eq!(v["parameters"], 18_606_448);
+}
