@@ -43,12 +43,72 @@ enum Command {
         #[arg(long, default_value_t = 3)]
         repeat: usize,
     },
+    /// Write a synthetic BOP-format training dataset (rendered RGB-D, masks, GT poses).
+    Synth(SynthArgs),
     /// Write the bundled toy models (one per category plus an asymmetric one) as PLY files.
     Assets {
         /// Output directory.
         #[arg(long, default_value = "assets")]
         out: PathBuf,
     },
+}
+
+#[derive(Args)]
+struct SynthArgs {
+    /// Models folder (BOP `obj_XXXXXX.ply`, or a tree of meshes numbered 1.. in sorted order).
+    #[arg(long)]
+    models: PathBuf,
+    /// Object ids to render, comma-separated (e.g. `27,5`).
+    #[arg(long, value_delimiter = ',', required = true)]
+    objects: Vec<u32>,
+    /// Number of images.
+    #[arg(long, default_value_t = 100)]
+    images: usize,
+    /// Random seed (same seed, same files).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Output folder (new or empty).
+    #[arg(long)]
+    out: PathBuf,
+    /// Image width (pixels).
+    #[arg(long, default_value_t = 640)]
+    width: usize,
+    /// Image height (pixels).
+    #[arg(long, default_value_t = 480)]
+    height: usize,
+    /// Focal length u (pixels; T-LESS Primesense).
+    #[arg(long, default_value_t = 1075.65)]
+    fx: f64,
+    /// Focal length v (pixels).
+    #[arg(long, default_value_t = 1073.90)]
+    fy: f64,
+    /// Principal point u (default: image centre).
+    #[arg(long)]
+    cx: Option<f64>,
+    /// Principal point v (default: image centre).
+    #[arg(long)]
+    cy: Option<f64>,
+    /// Nearest object distance (mm; raised per object so its crop fits).
+    #[arg(long, default_value_t = 600.0)]
+    min_distance: f64,
+    /// Farthest object distance (mm).
+    #[arg(long, default_value_t = 1100.0)]
+    max_distance: f64,
+    /// At most this many objects per image.
+    #[arg(long, default_value_t = 3)]
+    max_objects: usize,
+    /// At most this many occluding boxes per image.
+    #[arg(long, default_value_t = 2)]
+    max_occluders: usize,
+    /// Depth noise standard deviation (mm).
+    #[arg(long, default_value_t = 1.0)]
+    depth_noise: f64,
+    /// Images per scene folder.
+    #[arg(long, default_value_t = 1000)]
+    images_per_scene: usize,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -155,6 +215,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Analyze(a) => run_analyze(a),
         Command::Assets { out } => run_assets(&out),
+        Command::Synth(a) => run_synth(a),
         Command::Validate(v) => run_validate(v),
         Command::Bench { paths, repeat } => run_bench(&paths, repeat),
     };
@@ -165,6 +226,39 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
+}
+
+fn run_synth(a: SynthArgs) -> Result<ExitCode> {
+    use gpsym::synth::{synthesize, SynthOptions};
+    let opts = SynthOptions {
+        models_dir: a.models,
+        obj_ids: a.objects,
+        n_images: a.images,
+        seed: a.seed,
+        fx: a.fx,
+        fy: a.fy,
+        cx: a.cx,
+        cy: a.cy,
+        width: a.width,
+        height: a.height,
+        distance_mm: [a.min_distance, a.max_distance],
+        max_objects: a.max_objects,
+        max_occluders: a.max_occluders,
+        depth_noise_sigma_mm: a.depth_noise,
+        images_per_scene: a.images_per_scene,
+        ..Default::default()
+    };
+    let pb = progress(opts.n_images, a.quiet, "rendering");
+    let summary = synthesize(&opts, &a.out, &|| pb.inc(1))?;
+    pb.finish_and_clear();
+    println!(
+        "wrote {} images ({} object instances) in {} scene(s) to {}",
+        summary.images,
+        summary.instances,
+        summary.scenes,
+        a.out.display()
+    );
+    Ok(ExitCode::SUCCESS)
 }
 
 fn run_validate(a: ValidateArgs) -> Result<ExitCode> {

@@ -32,6 +32,7 @@ pub mod render;
 pub mod report;
 pub mod so3;
 pub mod symmetry;
+pub mod synth;
 pub mod util;
 pub mod validate;
 
