@@ -205,13 +205,22 @@ struct Placed {
 
 /// Random pose of a model: distance raised so its crop (≈ 1.25 × the projected diameter) fits
 /// in 90 % of the shorter image side, then an image position keeping it inside the frame.
-fn place(rng: &mut impl Rng, m: &Model, opts: &SynthOptions, cam: &Camera) -> (Matrix3<f64>, Vector3<f64>) {
+fn place(
+    rng: &mut impl Rng,
+    m: &Model,
+    opts: &SynthOptions,
+    cam: &Camera,
+) -> (Matrix3<f64>, Vector3<f64>) {
     let f = cam.fx.max(cam.fy);
     let side = cam.width.min(cam.height) as f64;
     let d_fit = 1.25 * f * 2.0 * m.radius_mm / (0.9 * side);
     let d0 = opts.distance_mm[0].max(d_fit);
     let d1 = opts.distance_mm[1].max(d0);
-    let d = if d1 > d0 { rng.random_range(d0..=d1) } else { d0 };
+    let d = if d1 > d0 {
+        rng.random_range(d0..=d1)
+    } else {
+        d0
+    };
     let r_px = f * m.radius_mm / d;
     let coord = |rng: &mut dyn rand::RngCore, size: usize| -> f64 {
         let lo = r_px + 2.0;

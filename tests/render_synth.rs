@@ -99,7 +99,12 @@ fn synth_dataset_reads_back_what_was_rendered_and_crops_lie_on_the_mesh() {
             // Depth under the visible mask lies on the GT-posed mesh (0.05 mm quantisation).
             let d = surface_distances_mm(&depth_mm, &visib, &cam, &posed_triangles(&obj), 37);
             let worst = d.iter().cloned().fold(0.0, f64::max);
-            assert!(worst < 0.5, "image {}, gt {}: {worst} mm", rec.im_id, gt.gt_index);
+            assert!(
+                worst < 0.5,
+                "image {}, gt {}: {worst} mm",
+                rec.im_id,
+                gt.gt_index
+            );
         }
     }
     assert_eq!(instances, summary.instances);
@@ -127,7 +132,11 @@ fn synth_dataset_reads_back_what_was_rendered_and_crops_lie_on_the_mesh() {
                 .iter()
                 .map(|[a, b, c]| gpsym::render::point_triangle_distance(&p, a, b, c))
                 .fold(f64::INFINITY, f64::min);
-            assert!(d < 0.5, "crop {:?}: {d} mm off", (crop.im_id, crop.gt_index));
+            assert!(
+                d < 0.5,
+                "crop {:?}: {d} mm off",
+                (crop.im_id, crop.gt_index)
+            );
         }
     }
 }
@@ -169,7 +178,10 @@ fn synth_is_byte_identical_for_a_seed() {
     }
     opts.seed = 4;
     synthesize(&opts, c.path(), &|| {}).unwrap();
-    assert_ne!(fa["000000/depth/000000.png"], files(c.path())["000000/depth/000000.png"]);
+    assert_ne!(
+        fa["000000/depth/000000.png"],
+        files(c.path())["000000/depth/000000.png"]
+    );
 }
 
 #[test]
@@ -181,14 +193,26 @@ fn synth_cli_writes_a_dataset_and_rejects_bad_input() {
         std::process::Command::new(env!("CARGO_BIN_EXE_gpsym"))
             .args(["synth", "--models"])
             .arg(&models)
-            .args(["--objects", objects, "--images", "2", "--seed", "7", "--out"])
+            .args([
+                "--objects",
+                objects,
+                "--images",
+                "2",
+                "--seed",
+                "7",
+                "--out",
+            ])
             .arg(dir)
             .args(["--width", "320", "--height", "240"])
             .output()
             .unwrap()
     };
     let ok = run("27,5", &dir);
-    assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
     let ds = BopDataset::open(&dir).unwrap();
     assert_eq!(ds.images().len(), 2);
     assert_eq!(ds.load_frame(&ds.images()[0]).unwrap().width, 320);

@@ -107,11 +107,7 @@ pub(crate) fn to_rgb(d: &Decoded, path: &Path) -> Result<Vec<[u8; 3]>> {
     let c = d.channels;
     let px = |s: u16| s.min(255) as u8;
     match c {
-        1 | 2 => Ok(d
-            .samples
-            .chunks_exact(c)
-            .map(|p| [px(p[0]); 3])
-            .collect()),
+        1 | 2 => Ok(d.samples.chunks_exact(c).map(|p| [px(p[0]); 3]).collect()),
         3 | 4 => Ok(d
             .samples
             .chunks_exact(c)
@@ -155,9 +151,21 @@ fn encode(
 }
 
 /// Writes an 8-bit RGB PNG.
-pub(crate) fn write_rgb_png(path: &Path, width: usize, height: usize, rgb: &[[u8; 3]]) -> Result<()> {
+pub(crate) fn write_rgb_png(
+    path: &Path,
+    width: usize,
+    height: usize,
+    rgb: &[[u8; 3]],
+) -> Result<()> {
     let data: Vec<u8> = rgb.iter().flatten().copied().collect();
-    encode(path, width, height, png::ColorType::Rgb, png::BitDepth::Eight, &data)
+    encode(
+        path,
+        width,
+        height,
+        png::ColorType::Rgb,
+        png::BitDepth::Eight,
+        &data,
+    )
 }
 
 /// Writes a 16-bit grayscale PNG (BOP depth).

@@ -156,7 +156,10 @@ fn read_scene(scene_dir: &Path, scene_id: u32) -> Result<Vec<ImageRecord>> {
         if !(cam.depth_scale.is_finite() && cam.depth_scale > 0.0) {
             return Err(file_err(
                 &cam_path,
-                format!("image {im_id}: depth_scale {} is not positive", cam.depth_scale),
+                format!(
+                    "image {im_id}: depth_scale {} is not positive",
+                    cam.depth_scale
+                ),
             ));
         }
         let info = infos
@@ -267,7 +270,10 @@ impl BopDataset {
         } else if jpg_path.is_file() {
             (jpg_path.clone(), decode_jpeg(&jpg_path)?)
         } else {
-            return Err(file_err(&png_path, "missing colour image (no .png or .jpg)"));
+            return Err(file_err(
+                &png_path,
+                "missing colour image (no .png or .jpg)",
+            ));
         };
         let rgb = to_rgb(&colour, &rgb_path)?;
         let depth_path = record.scene_dir.join("depth").join(format!("{stem}.png"));
@@ -358,7 +364,12 @@ pub fn mask_bbox(mask: &[bool], width: usize) -> [i32; 4] {
     if x0 == usize::MAX {
         return [-1; 4];
     }
-    [x0 as i32, y0 as i32, (x1 - x0 + 1) as i32, (y1 - y0 + 1) as i32]
+    [
+        x0 as i32,
+        y0 as i32,
+        (x1 - x0 + 1) as i32,
+        (y1 - y0 + 1) as i32,
+    ]
 }
 
 /// One object instance to write with a [`SceneImage`].
@@ -436,7 +447,12 @@ impl SceneWriter {
             return Err(bad("depth", image.depth_raw.len()));
         }
         let stem = format!("{im_id:06}");
-        write_rgb_png(&self.dir.join("rgb").join(format!("{stem}.png")), w, h, image.rgb)?;
+        write_rgb_png(
+            &self.dir.join("rgb").join(format!("{stem}.png")),
+            w,
+            h,
+            image.rgb,
+        )?;
         write_u16_png(
             &self.dir.join("depth").join(format!("{stem}.png")),
             w,
@@ -547,7 +563,11 @@ mod tests {
         let rgb = (0..w * h).map(|k| [k as u8, 2 * k as u8, 255]).collect();
         let depth = (0..w * h).map(|k| (k * 1000) as u16).collect();
         let mask: Vec<bool> = (0..w * h).map(|k| (k % w) >= 2 && (k % w) < 6).collect();
-        let visib: Vec<bool> = mask.iter().enumerate().map(|(k, &m)| m && k / w >= 3).collect();
+        let visib: Vec<bool> = mask
+            .iter()
+            .enumerate()
+            .map(|(k, &m)| m && k / w >= 3)
+            .collect();
         let _ = cam_k;
         (rgb, depth, mask, visib)
     }
@@ -578,7 +598,10 @@ mod tests {
         };
         writer.add_image(4, &image).unwrap();
         writer.finish().unwrap();
-        for opened in [BopDataset::open(dir.path()).unwrap(), BopDataset::open(&scene).unwrap()] {
+        for opened in [
+            BopDataset::open(dir.path()).unwrap(),
+            BopDataset::open(&scene).unwrap(),
+        ] {
             let rec = &opened.images()[0];
             assert_eq!((rec.scene_id, rec.im_id), (3, 4));
             assert_eq!(rec.cam_k, k);
@@ -600,7 +623,11 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let scene = dir.path().join("000000");
         std::fs::create_dir_all(&scene).unwrap();
-        std::fs::write(scene.join("scene_camera.json"), r#"{"0": {"depth_scale": 1.0}}"#).unwrap();
+        std::fs::write(
+            scene.join("scene_camera.json"),
+            r#"{"0": {"depth_scale": 1.0}}"#,
+        )
+        .unwrap();
         std::fs::write(
             scene.join("scene_gt.json"),
             r#"{"0": [{"obj_id": 1, "cam_R_m2c": [1,0,0,0,1,0,0,0,1], "cam_t_m2c": [0,0,1]}]}"#,
@@ -608,7 +635,10 @@ mod tests {
         .unwrap();
         std::fs::write(scene.join("scene_gt_info.json"), "{}").unwrap();
         let e = BopDataset::open(dir.path()).unwrap_err().to_string();
-        assert!(e.contains("scene_camera.json") && e.contains("cam_K"), "{e}");
+        assert!(
+            e.contains("scene_camera.json") && e.contains("cam_K"),
+            "{e}"
+        );
 
         std::fs::write(
             scene.join("scene_camera.json"),
@@ -627,7 +657,10 @@ mod tests {
         let ds = BopDataset::open(dir.path()).unwrap();
         let e = ds.load_frame(&ds.images()[0]).unwrap_err().to_string();
         assert!(e.contains("000000.png") && e.contains("missing"), "{e}");
-        let e = ds.load_mask_visib(&ds.images()[0], 0).unwrap_err().to_string();
+        let e = ds
+            .load_mask_visib(&ds.images()[0], 0)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("mask_visib"), "{e}");
         assert!(BopDataset::open(dir.path().join("nope")).is_err());
     }

@@ -131,7 +131,11 @@ fn hue_shift(p: [f32; 3], h: f32) -> [f32; 3] {
     let hue = (hue + h).rem_euclid(1.0) * 6.0;
     let (v, sat) = (max, d / max);
     let f = hue - hue.floor();
-    let (a, b, c) = (v * (1.0 - sat), v * (1.0 - sat * f), v * (1.0 - sat * (1.0 - f)));
+    let (a, b, c) = (
+        v * (1.0 - sat),
+        v * (1.0 - sat * f),
+        v * (1.0 - sat * (1.0 - f)),
+    );
     match hue.floor() as i32 {
         0 => [v, c, a],
         1 => [b, v, a],

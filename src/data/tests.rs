@@ -183,7 +183,11 @@ fn load_crops_counts_degenerate_samples_and_keeps_good_ones() {
     let mask: &'static [bool] = Box::leak(mask.into_boxed_slice());
     let empty: &'static [bool] = Box::leak(empty.into_boxed_slice());
     for (im_id, depth, objects) in [
-        (0, &frame.depth_raw, vec![obj(7, mask), obj(7, empty), obj(9, mask)]),
+        (
+            0,
+            &frame.depth_raw,
+            vec![obj(7, mask), obj(7, empty), obj(9, mask)],
+        ),
         (1, &zero_depth, vec![obj(7, mask)]),
     ] {
         let image = SceneImage {
@@ -233,14 +237,25 @@ fn augmentation_shift_moves_points_and_translation_together() {
         assert_relative_eq!(q - p, shift, epsilon = 1e-5);
     }
     // RGB untouched up to the normalisation round trip.
-    for (x, y) in crop.input[3 * 128 * 128..].iter().zip(&a.input[3 * 128 * 128..]) {
+    for (x, y) in crop.input[3 * 128 * 128..]
+        .iter()
+        .zip(&a.input[3 * 128 * 128..])
+    {
         assert_relative_eq!(x, y, epsilon = 1e-4);
     }
     // Full augmentation: noise bounded, background and mask unchanged, deterministic.
     let mut b = crop.clone();
     let mut c = crop.clone();
-    augment(&mut b, &mut rand_pcg::Pcg64::seed_from_u64(9), &AugmentOptions::default());
-    augment(&mut c, &mut rand_pcg::Pcg64::seed_from_u64(9), &AugmentOptions::default());
+    augment(
+        &mut b,
+        &mut rand_pcg::Pcg64::seed_from_u64(9),
+        &AugmentOptions::default(),
+    );
+    augment(
+        &mut c,
+        &mut rand_pcg::Pcg64::seed_from_u64(9),
+        &AugmentOptions::default(),
+    );
     assert_eq!(b, c);
     assert_eq!(b.mask, crop.mask);
     let n = 128 * 128;

@@ -80,7 +80,8 @@ impl Background {
                 let (dx, dy) = (angle_rad.cos(), angle_rad.sin());
                 // Project onto the direction; normalise over the image's extent along it.
                 let half = 0.5 * (width as f64 * dx.abs() + height as f64 * dy.abs()).max(1.0);
-                let s = (u as f64 - 0.5 * width as f64) * dx + (v as f64 - 0.5 * height as f64) * dy;
+                let s =
+                    (u as f64 - 0.5 * width as f64) * dx + (v as f64 - 0.5 * height as f64) * dy;
                 let a = (0.5 + 0.5 * s / half).clamp(0.0, 1.0);
                 lerp(*from, *to, a)
             }
@@ -116,7 +117,8 @@ fn lerp(a: [u8; 3], b: [u8; 3], t: f64) -> [u8; 3] {
 
 /// A colour from a hash of (seed, x, y): splitmix64 finaliser.
 fn hash_colour(seed: u64, x: u64, y: u64) -> [u8; 3] {
-    let mut z = seed ^ x.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ y.wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
+    let mut z =
+        seed ^ x.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ y.wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^= z >> 31;

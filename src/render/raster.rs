@@ -56,7 +56,9 @@ fn project(objects: &[RenderObject<'_>], cam: &Camera) -> Vec<ProjTri> {
                 cam_pts[f[1] as usize],
                 cam_pts[f[2] as usize],
             ];
-            if c.iter().any(|p| !(p[2] > NEAR_MM) || !p.iter().all(|x| x.is_finite())) {
+            if c.iter()
+                .any(|p| !(p[2] > NEAR_MM) || !p.iter().all(|x| x.is_finite()))
+            {
                 continue;
             }
             let uv = c.map(|p| [cam.fx * p[0] / p[2] + cam.cx, cam.fy * p[1] / p[2] + cam.cy]);
