@@ -1,5 +1,6 @@
 //! One 640 × 480 frame of T-LESS obj 27 (7 490 faces) and obj 1 (84 260 faces) at 700 mm, with
-//! shading, a checker texture, a noise background and depth and colour noise.
+//! shading, a checker texture, a noise background and depth and colour noise, and without the
+//! noise on a uniform background.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use gpsym::mesh::Mesh;
@@ -42,6 +43,11 @@ fn bench_render(c: &mut Criterion) {
         let name = format!("render 640x480 tless obj {id} ({} faces)", mesh.faces.len());
         c.bench_function(&name, |b| {
             b.iter(|| render(std::slice::from_ref(&obj), &cam, &opts).unwrap())
+        });
+        // The same without noise, on a uniform background: the rasteriser and shading alone.
+        let plain = RenderOptions::default();
+        c.bench_function(&format!("{name}, no noise"), |b| {
+            b.iter(|| render(std::slice::from_ref(&obj), &cam, &plain).unwrap())
         });
     }
 }

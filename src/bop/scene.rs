@@ -662,6 +662,32 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("mask_visib"), "{e}");
+
+        // A corrupt .jpg colour image, then a depth image of another size, then a small mask.
+        std::fs::create_dir_all(scene.join("rgb")).unwrap();
+        std::fs::write(scene.join("rgb/000000.jpg"), b"not a jpeg").unwrap();
+        let e = ds.load_frame(&ds.images()[0]).unwrap_err().to_string();
+        assert!(e.contains("000000.jpg") && e.contains("JPEG"), "{e}");
+        std::fs::remove_file(scene.join("rgb/000000.jpg")).unwrap();
+        write_rgb_png(&scene.join("rgb/000000.png"), 4, 3, &[[1, 2, 3]; 12]).unwrap();
+        write_u16_png(&scene.join("depth/000000.png"), 4, 2, &[7; 8]).unwrap();
+        let e = ds.load_frame(&ds.images()[0]).unwrap_err().to_string();
+        assert!(e.contains("depth/000000.png") && e.contains("4×2"), "{e}");
+        write_u16_png(&scene.join("depth/000000.png"), 4, 3, &[7; 12]).unwrap();
+        let frame = ds.load_frame(&ds.images()[0]).unwrap();
+        assert_eq!(frame.depth_raw, vec![7; 12]);
+        write_mask_png(
+            &scene.join("mask_visib/000000_000000.png"),
+            2,
+            2,
+            &[true; 4],
+        )
+        .unwrap();
+        let e = ds
+            .load_mask_visib_checked(&ds.images()[0], 0, &frame)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("mask_visib/000000_000000.png"), "{e}");
         assert!(BopDataset::open(dir.path().join("nope")).is_err());
     }
 

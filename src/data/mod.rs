@@ -380,7 +380,8 @@ pub struct CropSet {
 }
 
 /// The crops of one image's instances (of `obj_ids`, when given), in gt order. File errors
-/// (missing or unreadable images and masks) are errors; degenerate samples are `Err(reason)`.
+/// (missing or unreadable images and masks, a mask of another size) are errors naming the file;
+/// degenerate samples are `Err(reason)`.
 pub fn crops_for_image(
     dataset: &BopDataset,
     record: &ImageRecord,
@@ -399,7 +400,7 @@ pub fn crops_for_image(
     wanted
         .into_iter()
         .map(|gt| {
-            let mask = dataset.load_mask_visib(record, gt.gt_index)?;
+            let mask = dataset.load_mask_visib_checked(record, gt.gt_index, &frame)?;
             Ok(prepare_crop(&frame, &mask, record, gt, opts))
         })
         .collect()

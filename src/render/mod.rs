@@ -337,7 +337,10 @@ pub fn render(
         .enumerate()
         .for_each(|(v, (depth_row, rgb_row))| {
             // One noise stream per row: reproducible whatever the thread count.
-            let mut rng = Pcg64::seed_from_u64(opts.seed ^ (v as u64).wrapping_mul(0x9E37_79B9));
+            let mut normal = Normal {
+                rng: Pcg64::seed_from_u64(opts.seed ^ (v as u64).wrapping_mul(0x9E37_79B9)),
+                spare: None,
+            };
             for u in 0..w {
                 let k = v * w + u;
                 let oi = zb.object[k];
@@ -361,14 +364,14 @@ pub fn render(
                     let albedo = obj.appearance.albedo(&p_model);
                     let mut z_out = z;
                     if opts.depth_noise_sigma_mm > 0.0 {
-                        z_out = (z + opts.depth_noise_sigma_mm * gaussian(&mut rng)).max(NEAR);
+                        z_out = (z + opts.depth_noise_sigma_mm * normal.next()).max(NEAR);
                     }
                     depth_row[u] = z_out as f32;
                     albedo.map(|x| (x as f64 * shade).round().clamp(0.0, 255.0) as u8)
                 };
                 rgb_row[u] = if opts.rgb_noise_sigma > 0.0 {
                     colour.map(|x| {
-                        (x as f64 + opts.rgb_noise_sigma * gaussian(&mut rng))
+                        (x as f64 + opts.rgb_noise_sigma * normal.next())
                             .round()
                             .clamp(0.0, 255.0) as u8
                     })
@@ -396,11 +399,25 @@ pub fn silhouette(object: &RenderObject<'_>, camera: &Camera) -> Result<Vec<bool
     Ok(zb.object.iter().map(|&o| o == 0).collect())
 }
 
-/// A standard normal sample (Box–Muller).
-fn gaussian(rng: &mut impl Rng) -> f64 {
-    let u1: f64 = 1.0 - rng.random::<f64>(); // (0, 1]
-    let u2: f64 = rng.random();
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+/// Standard normal samples (Box–Muller, both outputs of each pair used: the noise is most of
+/// the shading pass's cost).
+struct Normal {
+    rng: Pcg64,
+    spare: Option<f64>,
+}
+
+impl Normal {
+    fn next(&mut self) -> f64 {
+        if let Some(z) = self.spare.take() {
+            return z;
+        }
+        let u1: f64 = 1.0 - self.rng.random::<f64>(); // (0, 1]
+        let u2: f64 = self.rng.random();
+        let r = (-2.0 * u1.ln()).sqrt();
+        let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
+        self.spare = Some(r * s);
+        r * c
+    }
 }
 
 /// The posed mesh's triangles in the camera frame (mm), for checks against rendered depth.
