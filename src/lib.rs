@@ -33,6 +33,7 @@ pub mod render;
 pub mod report;
 pub mod so3;
 pub mod symmetry;
+pub mod synth;
 #[cfg(feature = "train")]
 pub mod train;
 pub mod util;
