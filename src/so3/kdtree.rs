@@ -122,6 +122,20 @@ impl<const D: usize> KdTree<D> {
         best
     }
 
+    /// Nearest point strictly closer than squared distance `r2`, as (squared distance, id);
+    /// `None` when there is none. The bound prunes the search from the start, so a query far
+    /// from every point costs little.
+    #[inline]
+    pub(crate) fn nearest_within(&self, q: &[f32; D], r2: f32) -> Option<(f32, u32)> {
+        let mut best = (r2, usize::MAX);
+        let mut off = [0f32; D];
+        self.nearest_rec(q, 1, 0, self.pts.len(), 0, 0.0, &mut off, &mut best);
+        if best.1 == usize::MAX {
+            return None;
+        }
+        self.ids.get(best.1).map(|&id| (best.0, id))
+    }
+
     #[allow(clippy::too_many_arguments)]
     fn nearest_rec(
         &self,
@@ -403,6 +417,11 @@ mod tests {
                 tree.within(&q, 0.01, &mut w);
                 let expected = pts.iter().filter(|p| dist2(p, &q) <= 0.01).count();
                 assert_eq!(w.len(), expected);
+                let bounded = tree.nearest_within(&q, 0.01);
+                match bf.first().filter(|b| b.0 < 0.01) {
+                    Some(b) => assert_eq!(bounded.map(|x| x.0), Some(b.0)),
+                    None => assert_eq!(bounded, None),
+                }
             }
         }
     }

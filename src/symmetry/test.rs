@@ -6,6 +6,7 @@
 //! the object's diameter, so every threshold is relative to the object (docs/symmetry-test.md).
 
 use crate::mesh::Mesh;
+use crate::so3::kdtree::KdTree;
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use nalgebra::{Point3, UnitQuaternion, Vector3};
 
@@ -15,7 +16,7 @@ pub struct SymmetryTest {
     pub center: Point3<f64>,
     /// Object diameter, in the mesh's unit.
     pub diameter: f64,
-    tree: ImmutableKdTree<f32, 3>,
+    tree: KdTree<3>,
     target: Vec<[f32; 3]>,
     /// Probe points relative to `center`, in units of the diameter.
     probe: Vec<Vector3<f32>>,
@@ -84,14 +85,9 @@ impl SymmetryTest {
     #[inline]
     fn nearest_within(&self, q: &Vector3<f32>, radius: f64) -> Option<(f64, usize)> {
         let r2 = (radius * radius) as f32;
-        let hits = self
-            .tree
-            .query(&[q.x, q.y, q.z])
-            .nearest_n::<SquaredEuclidean<f32>>(std::num::NonZeroUsize::MIN)
-            .within(r2)
-            .execute();
-        hits.first()
-            .map(|h| ((h.distance as f64).sqrt(), h.item as usize))
+        self.tree
+            .nearest_within(&[q.x, q.y, q.z], r2)
+            .map(|(d2, id)| ((d2 as f64).sqrt(), id as usize))
     }
 
     /// One ICP-style update of the axis line's position for a rotation by `angle_rad` about
@@ -165,13 +161,13 @@ impl SymmetryTest {
         let probe: Vec<Vector3<f32>> = probe_src.points.iter().map(to_local).collect();
         let probe_normals: Vec<Vector3<f32>> =
             probe_src.normals.iter().map(|n| n.cast::<f32>()).collect();
-        // ImmutableKdTree construction only fails on an empty slice, which validation excludes.
-        let tree = match ImmutableKdTree::new_from_slice(&target_pts) {
-            Ok(t) => t,
-            Err(_) => {
-                ImmutableKdTree::new_from_slice(&[[0f32; 3]]).unwrap_or_else(|_| unreachable!())
-            }
-        };
+        let tree = KdTree::new(
+            target_pts
+                .iter()
+                .enumerate()
+                .map(|(i, p)| (i as u32, *p))
+                .collect(),
+        );
         let mut test = SymmetryTest {
             center,
             diameter,
