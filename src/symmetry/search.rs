@@ -2,7 +2,7 @@
 //! order determination, group closure and the category.
 
 use super::refine::{perpendicular_basis, refine_line, AxisLine};
-use super::test::{SymmetryTest, TestStats};
+use super::test::{stats_of, SymmetryTest, TestStats};
 use super::{Category, SymmetrySet};
 use crate::mesh::Mesh;
 use crate::{Error, Result};
@@ -97,6 +97,91 @@ impl SymmetryCriteria {
             && 1.0 - s.within(self.far) <= self.max_far_share
     }
 }
+
+/// Counts over a growing distance sample (units of d) that tell, before the sample of `n` points
+/// is complete, that a test of [`SymmetryCriteria`] can no longer pass: each count below only
+/// grows as points are added, and it is compared with its bound plus a point of slack, so a
+/// rotation given up here would fail the exact test on all `n` points too.
+#[derive(Debug, Clone)]
+struct FailureWatch {
+    seen: usize,
+    median_limit: f64,
+    lo: f64,
+    hi: f64,
+    far: f64,
+    /// Bounds as point counts (exceeding one means failure).
+    max_above_median: usize,
+    max_moderate: f64,
+    max_outside: f64,
+    max_far: f64,
+    above_median: usize,
+    moderate: usize,
+    outside: usize,
+    beyond_far: usize,
+}
+
+impl FailureWatch {
+    /// The watch for [`SymmetryCriteria::passes`] (`continuous == false`) or
+    /// [`SymmetryCriteria::passes_continuous`] over `n` points.
+    fn new(c: &SymmetryCriteria, floor: f64, abs_floor: f64, n: usize, continuous: bool) -> Self {
+        let nf = n as f64;
+        let (median_factor, lo, hi, min_within, max_moderate) = if continuous {
+            (
+                c.continuous_max_median_over_floor,
+                f64::INFINITY,
+                0.04f64.max(abs_floor),
+                c.continuous_min_within_4pct,
+                f64::INFINITY,
+            )
+        } else {
+            let lo = abs_floor.max(0.01);
+            (
+                c.max_median_over_floor,
+                lo,
+                0.04f64.max(lo),
+                c.min_within_4pct,
+                c.max_moderate_share * nf + 1.0,
+            )
+        };
+        FailureWatch {
+            seen: 0,
+            median_limit: (median_factor * floor)
+                .max(c.min_median)
+                .max(0.5 * abs_floor),
+            lo,
+            hi,
+            far: c.far,
+            // The median is the sorted sample's element n/2: it exceeds the limit once
+            // n − n/2 points do.
+            max_above_median: n - n / 2,
+            max_moderate,
+            max_outside: (1.0 - min_within) * nf + 1.0,
+            max_far: c.max_far_share * nf + 1.0,
+            above_median: 0,
+            moderate: 0,
+            outside: 0,
+            beyond_far: 0,
+        }
+    }
+
+    /// Takes in the points of `d` not seen yet; true once failure is certain.
+    fn fails(&mut self, d: &[f64]) -> bool {
+        for &x in d.iter().skip(self.seen) {
+            self.above_median += usize::from(x > self.median_limit);
+            self.moderate += usize::from(x > self.lo && x <= self.hi);
+            self.outside += usize::from(x > self.hi);
+            self.beyond_far += usize::from(x > self.far);
+        }
+        self.seen = self.seen.max(d.len());
+        self.above_median > self.max_above_median
+            || self.moderate as f64 > self.max_moderate
+            || self.outside as f64 > self.max_outside
+            || self.beyond_far as f64 > self.max_far
+    }
+}
+
+/// Probe points between two checks of a [`FailureWatch`].
+const WATCH_EVERY: usize = 250;
 
 /// Options of [`analyze`].
 #[derive(Debug, Clone)]
@@ -195,8 +280,6 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
             crate::error::MeshProblem::ZeroExtent,
         ));
     }
-    let debug = std::env::var("GPSYM_DEBUG").is_ok();
-    let t0 = std::time::Instant::now();
     let test = SymmetryTest::new(
         mesh,
         centroid,
@@ -205,9 +288,6 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
         opts.n_probe,
         opts.seed,
     );
-    if debug {
-        eprintln!("timing: test built {:?}", t0.elapsed());
-    }
     let mm_per_unit = opts
         .mm_per_unit
         .unwrap_or(if diameter > 5.0 { 1.0 } else { 1000.0 });
@@ -250,13 +330,7 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
     let pa = mesh
         .sample_surface(opts.n_probe, opts.seed ^ 0x51)
         .principal_axes(&centroid);
-    if debug {
-        eprintln!("timing: sphere check {:?}", t0.elapsed());
-    }
     let detections = ctx.search(&pa);
-    if debug {
-        eprintln!("timing: search {:?}", t0.elapsed());
-    }
     let n_lines = detections.len();
     // Axis lines of several axes must meet in one point: the centroid. A lone axis keeps its
     // refined position.
@@ -295,19 +369,54 @@ impl Ctx<'_> {
     }
 
     fn passes(&self, r: &UnitQuaternion<f64>, offset: &Vector3<f64>) -> bool {
+        self.pass_stats(r, offset).is_some()
+    }
+
+    /// The full statistics of `r` when it passes [`SymmetryCriteria::passes`], else `None`.
+    fn pass_stats(&self, r: &UnitQuaternion<f64>, offset: &Vector3<f64>) -> Option<TestStats> {
         // Cheap rejection first: a clear non-symmetry needs only a few hundred probe points.
         if self
             .test
             .truncated_mean(r, offset, 400, REFINE_CAP, 2.0 * REFINED_MAX)
             > 1.5 * REFINED_MAX
         {
-            return false;
+            return None;
         }
-        self.opts.criteria.passes(
-            &self.stats(r, offset),
+        let s = self.watched_stats(r, offset, false)?;
+        self.opts
+            .criteria
+            .passes(&s, self.test.noise_floor, self.abs_floor)
+            .then_some(s)
+    }
+
+    /// The full statistics of `r` when it passes [`SymmetryCriteria::passes_continuous`].
+    fn continuous_stats(&self, r: &UnitQuaternion<f64>, offset: &Vector3<f64>) -> Option<TestStats> {
+        let s = self.watched_stats(r, offset, true)?;
+        self.opts
+            .criteria
+            .passes_continuous(&s, self.test.noise_floor, self.abs_floor)
+            .then_some(s)
+    }
+
+    /// Full statistics over every probe point, or `None` as soon as a [`FailureWatch`] sees
+    /// that the (continuous or discrete) test cannot pass.
+    fn watched_stats(
+        &self,
+        r: &UnitQuaternion<f64>,
+        offset: &Vector3<f64>,
+        continuous: bool,
+    ) -> Option<TestStats> {
+        let mut watch = FailureWatch::new(
+            &self.opts.criteria,
             self.test.noise_floor,
             self.abs_floor,
-        )
+            self.test.n_probe(),
+            continuous,
+        );
+        let mut d = self
+            .test
+            .distances_or_give_up(r, offset, WATCH_EVERY, |d| watch.fails(d))?;
+        Some(stats_of(&mut d))
     }
 
     fn rot(line: &AxisLine, angle: f64) -> UnitQuaternion<f64> {
@@ -320,7 +429,6 @@ impl Ctx<'_> {
     /// order about the unique axis and flips in the degenerate plane; with full degeneracy,
     /// anything (searched over a hemisphere).
     fn search(&self, pa: &crate::mesh::PrincipalAxes) -> Vec<Detection> {
-        let t_search = std::time::Instant::now();
         let v = pa.variances;
         let scale = v[2].max(1e-300);
         let tau = 0.12;
@@ -419,15 +527,6 @@ impl Ctx<'_> {
                 (best.0 < SCREEN_MAX).then_some((*dir, best.0, best.1))
             })
             .collect();
-        if std::env::var("GPSYM_DEBUG").is_ok() {
-            eprintln!("timing: screened in {:?}", t_search.elapsed());
-            eprintln!(
-                "variances {:?} deg01 {deg01} deg12 {deg12} candidates {} screened {}",
-                v,
-                candidates.len(),
-                screened.len()
-            );
-        }
         // Cluster unsigned directions (best first), then refine and decide each cluster.
         let mut order: Vec<usize> = (0..screened.len()).collect();
         order.sort_by(|&a, &b| screened[a].1.total_cmp(&screened[b].1).then(a.cmp(&b)));
@@ -497,9 +596,6 @@ impl Ctx<'_> {
                     .collect::<Vec<_>>(),
             );
         }
-        if std::env::var("GPSYM_DEBUG").is_ok() {
-            eprintln!("timing: redetected in {:?}", t_search.elapsed());
-        }
         // Refinement can pull two seeds onto one line: keep the better.
         out.sort_by(|a, b| a.residual.total_cmp(&b.residual));
         let mut unique: Vec<Detection> = Vec::new();
@@ -541,14 +637,6 @@ impl Ctx<'_> {
             REFINE_CAP,
             0.005,
         );
-        if std::env::var("GPSYM_DEBUG").is_ok() {
-            eprintln!(
-                "redetect {:?} angles {:?} refined {:?} score {score}",
-                dir.as_ref(),
-                angle_set,
-                line.dir.as_ref()
-            );
-        }
         if score > 2.0 * REFINED_MAX {
             return None;
         }
@@ -646,7 +734,23 @@ impl Ctx<'_> {
         if line.offset.norm() > crit.max_axis_offset {
             return None;
         }
-        let residual_at = |a: f64| self.stats(&Self::rot(&line, a), &line.offset).mean;
+        // Mean residuals by angle (bit pattern), so no rotation of this line is tested twice.
+        let memo: std::cell::RefCell<std::collections::HashMap<u64, f64>> = Default::default();
+        let remember = |a: f64, s: &TestStats| {
+            memo.borrow_mut().insert(a.to_bits(), s.mean);
+        };
+        let residual_at = |a: f64| -> f64 {
+            if a == 0.0 {
+                // Rotating by 0 leaves every probe point exactly where it is.
+                return self.test.identity_mean();
+            }
+            if let Some(&m) = memo.borrow().get(&a.to_bits()) {
+                return m;
+            }
+            let m = self.stats(&Self::rot(&line, a), &line.offset).mean;
+            memo.borrow_mut().insert(a.to_bits(), m);
+            m
+        };
         // Continuous first: a surface of revolution (slippage) that also lands on itself at
         // generic angles. Point clouds have no normals: every generic angle must pass the strict test.
         let generic = [
@@ -655,25 +759,24 @@ impl Ctx<'_> {
             TAU / (2 * max + 1) as f64,
             0.3,
         ];
-        let continuous =
-            match self
-                .test
-                .slip_share(&line.dir, &line.offset, crit.slip_angle_deg.to_radians())
-            {
-                Some(slip) => {
-                    slip <= crit.max_slip_share
-                        && generic.iter().all(|&a| {
-                            crit.passes_continuous(
-                                &self.stats(&Self::rot(&line, a), &line.offset),
-                                self.test.noise_floor,
-                                self.abs_floor,
-                            )
-                        })
-                }
-                None => generic
-                    .iter()
-                    .all(|&a| self.passes(&Self::rot(&line, a), &line.offset)),
-            };
+        let slip = self
+            .test
+            .slip_share(&line.dir, &line.offset, crit.slip_angle_deg.to_radians());
+        let continuous = match slip {
+            Some(slip) => {
+                slip <= crit.max_slip_share
+                    && generic.iter().all(|&a| {
+                        self.continuous_stats(&Self::rot(&line, a), &line.offset)
+                            .map(|s| remember(a, &s))
+                            .is_some()
+                    })
+            }
+            None => generic.iter().all(|&a| {
+                self.pass_stats(&Self::rot(&line, a), &line.offset)
+                    .map(|s| remember(a, &s))
+                    .is_some()
+            }),
+        };
         if continuous {
             return Some(Detection {
                 line,
@@ -681,24 +784,24 @@ impl Ctx<'_> {
                 residual: residual_at(generic[0]),
             });
         }
-        let passing: Vec<u32> = (2..=max)
-            .filter(|&n| self.passes(&Self::rot(&line, TAU / n as f64), &line.offset))
+        // The orders are independent tests: both cores take part.
+        let tested: Vec<(u32, Option<f64>)> = (2..=max)
+            .into_par_iter()
+            .map(|n| {
+                let s = self.pass_stats(&Self::rot(&line, TAU / n as f64), &line.offset);
+                (n, s.map(|s| s.mean))
+            })
             .collect();
-        if std::env::var("GPSYM_DEBUG").is_ok() {
-            eprintln!(
-                "decide {:?} off {:?} passing {:?}",
-                line.dir.as_ref(),
-                line.offset,
-                passing
-            );
+        let mut passing: Vec<u32> = Vec::new();
+        for &(n, mean) in &tested {
+            if let Some(m) = mean {
+                memo.borrow_mut().insert((TAU / n as f64).to_bits(), m);
+                passing.push(n);
+            }
         }
         // Every order up to the search limit passes on a point cloud (no slippage test):
         // continuous for all practical purposes.
-        let slip_known = self
-            .test
-            .slip_share(&line.dir, &line.offset, crit.slip_angle_deg.to_radians())
-            .is_some();
-        if !slip_known && passing.len() as u32 == max - 1 {
+        if slip.is_none() && passing.len() as u32 == max - 1 {
             return Some(Detection {
                 line,
                 order: None,
@@ -714,9 +817,6 @@ impl Ctx<'_> {
             .map(|&n| (n, residual_at(TAU / n as f64)))
             .collect();
         let best = residuals.iter().map(|r| r.1).fold(f64::INFINITY, f64::min);
-        if std::env::var("GPSYM_DEBUG").is_ok() {
-            eprintln!("residuals {residuals:?} identity {}", residual_at(0.0));
-        }
         // "Close": within 5 % of the identity's own residual (the sampling level) plus a quarter
         // of the best order's excess over it (approximate symmetries of real objects).
         let identity = residual_at(0.0);
@@ -817,7 +917,7 @@ impl Ctx<'_> {
                 };
                 if let Some(closed) = close_group(&generators, 240) {
                     if is_point_group(&closed, self.opts.max_order)
-                        && closed.iter().skip(1).all(|r| self.passes(r, &offset))
+                        && closed[1..].par_iter().all(|r| self.passes(r, &offset))
                     {
                         group = closed;
                         gens.push(d);

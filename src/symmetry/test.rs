@@ -25,6 +25,8 @@ pub struct SymmetryTest {
     /// Median nearest-target distance of an unmoved probe point (the sampling noise floor), in
     /// units of the diameter.
     pub noise_floor: f64,
+    /// Mean nearest-target distance of an unmoved probe point, units of the diameter.
+    identity_mean: f64,
 }
 
 impl std::fmt::Debug for SymmetryTest {
@@ -176,9 +178,12 @@ impl SymmetryTest {
             probe,
             probe_normals,
             noise_floor: 0.0,
+            identity_mean: 0.0,
         };
         let mut d0 = test.distances(&UnitQuaternion::identity(), &Vector3::zeros(), usize::MAX);
-        test.noise_floor = median(&mut d0);
+        let s0 = stats_of(&mut d0);
+        test.noise_floor = s0.median;
+        test.identity_mean = s0.mean;
         test
     }
 
@@ -198,6 +203,39 @@ impl SymmetryTest {
             .take(n)
             .map(|p| self.nearest_capped(&(m * p + shift), DISTANCE_CAP))
             .collect()
+    }
+
+    /// [`Self::distances`] over every probe point, checked as it goes: after each `every` points
+    /// `give_up` sees the distances so far, and the computation stops with `None` as soon as it
+    /// returns true (a rotation whose failure is already certain needs no more queries).
+    pub fn distances_or_give_up(
+        &self,
+        r: &UnitQuaternion<f64>,
+        offset: &Vector3<f64>,
+        every: usize,
+        mut give_up: impl FnMut(&[f64]) -> bool,
+    ) -> Option<Vec<f64>> {
+        let m = r.to_rotation_matrix().matrix().cast::<f32>();
+        let o = offset.cast::<f32>();
+        let shift = o - m * o;
+        let every = every.max(1);
+        let mut d = Vec::with_capacity(self.probe.len());
+        for chunk in self.probe.chunks(every) {
+            d.extend(
+                chunk
+                    .iter()
+                    .map(|p| self.nearest_capped(&(m * p + shift), DISTANCE_CAP)),
+            );
+            if d.len() < self.probe.len() && give_up(&d) {
+                return None;
+            }
+        }
+        Some(d)
+    }
+
+    /// Mean distance of the unmoved probe (what any rotation's residual is compared with).
+    pub fn identity_mean(&self) -> f64 {
+        self.identity_mean
     }
 
     /// Mean of `min(d, cap)` over the first `n` probe points: a smooth, outlier-robust score for
@@ -267,14 +305,6 @@ impl SymmetryTest {
         let mut d = self.distances(r, offset, usize::MAX);
         stats_of(&mut d)
     }
-}
-
-fn median(d: &mut [f64]) -> f64 {
-    if d.is_empty() {
-        return 0.0;
-    }
-    d.sort_by(f64::total_cmp);
-    d[d.len() / 2]
 }
 
 /// Statistics of a distance sample (sorted in place).
