@@ -315,6 +315,21 @@ fn run_bench(paths: &[PathBuf], repeat: usize) -> Result<ExitCode> {
         times.sort_by(f64::total_cmp);
         per_object.push(times[times.len() / 2]);
     }
+    // The same on two threads (the analysis of one object uses both cores).
+    let pair = rayon::ThreadPoolBuilder::new().num_threads(2).build()?;
+    let mut per_object_2 = Vec::new();
+    for f in &files {
+        let mut times: Vec<f64> = (0..repeat.max(1))
+            .map(|_| {
+                let t = Instant::now();
+                let r = pair.install(|| gpsym::report::analyze_file(f, &opts));
+                r.map(|_| t.elapsed().as_secs_f64())
+            })
+            .collect::<gpsym::Result<_>>()?;
+        times.sort_by(f64::total_cmp);
+        per_object_2.push(times[times.len() / 2]);
+    }
+    per_object_2.sort_by(f64::total_cmp);
     let mut sorted = per_object.clone();
     sorted.sort_by(f64::total_cmp);
     let t = Instant::now();
@@ -329,6 +344,12 @@ fn run_bench(paths: &[PathBuf], repeat: usize) -> Result<ExitCode> {
         sorted[sorted.len() / 2],
         sorted[0],
         sorted[sorted.len() - 1]
+    );
+    println!(
+        "per object, load + analysis, 2 threads: median {:.3} s, min {:.3} s, max {:.3} s",
+        per_object_2[per_object_2.len() / 2],
+        per_object_2[0],
+        per_object_2[per_object_2.len() - 1]
     );
     println!(
         "whole run on {} threads: {:.2} s",

@@ -7,6 +7,7 @@
 //!   with membership and distance queries, as the landscape validation needs them.
 
 mod category;
+mod grid;
 pub mod refine;
 mod search;
 mod set;

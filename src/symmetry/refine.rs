@@ -2,6 +2,7 @@
 
 use super::test::SymmetryTest;
 use nalgebra::{Unit, UnitQuaternion, Vector3};
+use rayon::prelude::*;
 
 /// An axis line: unit direction and a point offset from the centre (units of the diameter),
 /// kept perpendicular to the direction.
@@ -33,8 +34,10 @@ pub fn line_score(
     n_probe: usize,
     cap: f64,
 ) -> f64 {
-    angles_rad
-        .iter()
+    // The angles are independent tests (both cores take part); summed in order afterwards so
+    // the score does not depend on the thread count.
+    let per_angle: Vec<f64> = angles_rad
+        .par_iter()
         .map(|&a| {
             test.truncated_mean(
                 &UnitQuaternion::from_axis_angle(&line.dir, a),
@@ -44,8 +47,8 @@ pub fn line_score(
                 f64::INFINITY,
             )
         })
-        .sum::<f64>()
-        / angles_rad.len().max(1) as f64
+        .collect();
+    per_angle.iter().sum::<f64>() / angles_rad.len().max(1) as f64
 }
 
 /// Nelder–Mead over (tilt u, tilt v[, offset u, offset v]) around `start`; returns the best line.

@@ -6,6 +6,7 @@
 //! the object's diameter, so every threshold is relative to the object (docs/symmetry-test.md).
 
 use crate::mesh::Mesh;
+use super::grid::{Local, NearGrid};
 use crate::so3::kdtree::KdTree;
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use nalgebra::{Point3, UnitQuaternion, Vector3};
@@ -17,6 +18,7 @@ pub struct SymmetryTest {
     /// Object diameter, in the mesh's unit.
     pub diameter: f64,
     tree: KdTree<3>,
+    grid: NearGrid,
     target: Vec<[f32; 3]>,
     /// Probe points relative to `center`, in units of the diameter.
     probe: Vec<Vector3<f32>>,
@@ -76,6 +78,10 @@ impl TestStats {
 /// bounded search is several times faster than an unbounded one for such points.
 pub const DISTANCE_CAP: f64 = 0.1;
 
+/// Cell size of the grid that answers near-surface queries (units of d): a moved probe point
+/// within about this distance of the surface needs no tree walk.
+const GRID_CELL: f32 = 0.01;
+
 impl SymmetryTest {
     /// Distance (units of d) from `q` to the nearest target point, or `cap` when none is closer.
     #[inline]
@@ -87,9 +93,18 @@ impl SymmetryTest {
     #[inline]
     fn nearest_within(&self, q: &Vector3<f32>, radius: f64) -> Option<(f64, usize)> {
         let r2 = (radius * radius) as f32;
-        self.tree
-            .nearest_within(&[q.x, q.y, q.z], r2)
-            .map(|(d2, id)| ((d2 as f64).sqrt(), id as usize))
+        let qa = [q.x, q.y, q.z];
+        let found = match self.grid.nearest_local(&qa) {
+            Local::Exact(d2, id) => (d2 < r2).then_some((d2, id)),
+            // Nothing is closer than `lower`.
+            Local::Beyond(lower, _, _) if r2 <= lower => None,
+            // The nearest point is no farther than `upper`: that bounds the tree walk.
+            Local::Beyond(_, upper, best) => self
+                .tree
+                .nearest_within(&qa, upper.min(r2))
+                .or(best.filter(|b| b.0 < r2)),
+        };
+        found.map(|(d2, id)| ((d2 as f64).sqrt(), id as usize))
     }
 
     /// One ICP-style update of the axis line's position for a rotation by `angle_rad` about
@@ -170,10 +185,12 @@ impl SymmetryTest {
                 .map(|(i, p)| (i as u32, *p))
                 .collect(),
         );
+        let grid = NearGrid::new(&target_pts, GRID_CELL);
         let mut test = SymmetryTest {
             center,
             diameter,
             tree,
+            grid,
             target: target_pts,
             probe,
             probe_normals,
