@@ -16,13 +16,17 @@ pub(crate) struct NearGrid {
     starts: Vec<u32>,
     pts: Vec<[f32; 3]>,
     ids: Vec<u32>,
-    /// Chebyshev distance (in cells, saturated at `MAX_RING`) from each cell to the nearest
-    /// non-empty cell: far from the surface a query is bounded without looking at any point.
+    /// Chebyshev distance (in coarse cells of `COARSE` × `COARSE` × `COARSE` cells, saturated at
+    /// `MAX_RING`) from each coarse cell to the nearest non-empty one: far from the surface a
+    /// query is bounded without looking at any point.
     ring: Vec<u8>,
+    coarse_dims: [usize; 3],
 }
 
 /// Rings beyond this are not told apart.
 const MAX_RING: u8 = 16;
+/// Cells per coarse cell along each axis (a coarse map keeps its transform cheap to build).
+const COARSE: usize = 4;
 
 /// What the block around a query holds.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -92,7 +96,18 @@ impl NearGrid {
             pts[slot] = *p;
             ids[slot] = i as u32;
         }
-        let ring = rings(&starts, dims);
+        let coarse_dims = dims.map(|d| d.div_ceil(COARSE));
+        let mut occupied = vec![false; coarse_dims.iter().product::<usize>()];
+        for &i in &cells {
+            let (x, y, z) = (
+                i % dims[0],
+                (i / dims[0]) % dims[1],
+                i / (dims[0] * dims[1]),
+            );
+            occupied[((z / COARSE) * coarse_dims[1] + y / COARSE) * coarse_dims[0] + x / COARSE] =
+                true;
+        }
+        let ring = rings(&occupied, coarse_dims);
         NearGrid {
             origin: lo,
             h,
@@ -102,6 +117,7 @@ impl NearGrid {
             pts,
             ids,
             ring,
+            coarse_dims,
         }
     }
 
@@ -129,20 +145,26 @@ impl NearGrid {
         }
         // Cell assignment rounds: stay a little inside the geometric bounds.
         let slack = 1e-5 * (1.0 + self.h);
-        let k = self.ring[(c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]];
+        let cd = &self.coarse_dims;
+        let k = self.ring[((c[2] / COARSE) * cd[1] + c[1] / COARSE) * cd[0] + c[0] / COARSE];
         if k >= 2 {
-            // The block is empty: every point lies k − 1 whole cells away along some axis, and
-            // some point lies in a cell k away (within (k + 1)·h·√3).
-            let lb = ((k - 1) as f32 * self.h - slack).max(0.0);
+            // Every point lies k − 1 whole coarse cells away along some axis, and some point
+            // lies in a coarse cell k away (within (k + 1)·H·√3, H the coarse cell size).
+            let big = COARSE as f32 * self.h;
+            let lb = ((k - 1) as f32 * big - slack).max(0.0);
             let ub = if k < MAX_RING {
-                ((k + 1) as f32 * self.h * 3f32.sqrt() + slack).powi(2)
+                ((k + 1) as f32 * big * 3f32.sqrt() + slack).powi(2)
             } else {
                 f32::INFINITY
             };
             return Local::Beyond(lb * lb, ub, None);
         }
         let safe = (safe - slack).max(0.0);
-        let safe2 = if safe.is_finite() { safe * safe } else { f32::INFINITY };
+        let safe2 = if safe.is_finite() {
+            safe * safe
+        } else {
+            f32::INFINITY
+        };
         let mut best = (f32::INFINITY, u32::MAX);
         let (x0, x1) = (c[0].saturating_sub(1), (c[0] + 1).min(self.dims[0] - 1));
         let (y0, y1) = (c[1].saturating_sub(1), (c[1] + 1).min(self.dims[1] - 1));
@@ -150,7 +172,10 @@ impl NearGrid {
         for z in z0..=z1 {
             for y in y0..=y1 {
                 let row = (z * self.dims[1] + y) * self.dims[0];
-                let (a, b) = (self.starts[row + x0] as usize, self.starts[row + x1 + 1] as usize);
+                let (a, b) = (
+                    self.starts[row + x0] as usize,
+                    self.starts[row + x1 + 1] as usize,
+                );
                 for (p, &id) in self.pts[a..b].iter().zip(&self.ids[a..b]) {
                     let d = crate::so3::kdtree::dist2(p, q);
                     if d < best.0 {
@@ -167,14 +192,14 @@ impl NearGrid {
     }
 }
 
-/// Chebyshev distance transform of the non-empty cells (multi-source breadth-first search over
+/// Chebyshev distance transform of the occupied cells (multi-source breadth-first search over
 /// the 26-neighbourhood), saturated at [`MAX_RING`].
-fn rings(starts: &[u32], dims: [usize; 3]) -> Vec<u8> {
+fn rings(occupied: &[bool], dims: [usize; 3]) -> Vec<u8> {
     let n = dims.iter().product::<usize>();
     let mut ring = vec![MAX_RING; n];
     let mut frontier: Vec<usize> = Vec::new();
     for (i, r) in ring.iter_mut().enumerate() {
-        if starts[i + 1] > starts[i] {
+        if occupied[i] {
             *r = 0;
             frontier.push(i);
         }
@@ -184,7 +209,11 @@ fn rings(starts: &[u32], dims: [usize; 3]) -> Vec<u8> {
         level += 1;
         let mut next = Vec::new();
         for &i in &frontier {
-            let (x, y, z) = (i % dims[0], (i / dims[0]) % dims[1], i / (dims[0] * dims[1]));
+            let (x, y, z) = (
+                i % dims[0],
+                (i / dims[0]) % dims[1],
+                i / (dims[0] * dims[1]),
+            );
             for zz in z.saturating_sub(1)..=(z + 1).min(dims[2] - 1) {
                 for yy in y.saturating_sub(1)..=(y + 1).min(dims[1] - 1) {
                     for xx in x.saturating_sub(1)..=(x + 1).min(dims[0] - 1) {
@@ -209,7 +238,9 @@ mod tests {
     use proptest::prelude::*;
 
     fn brute(pts: &[[f32; 3]], q: &[f32; 3]) -> f32 {
-        pts.iter().map(|p| dist2(p, q)).fold(f32::INFINITY, f32::min)
+        pts.iter()
+            .map(|p| dist2(p, q))
+            .fold(f32::INFINITY, f32::min)
     }
 
     proptest! {

@@ -390,7 +390,11 @@ impl Ctx<'_> {
     }
 
     /// The full statistics of `r` when it passes [`SymmetryCriteria::passes_continuous`].
-    fn continuous_stats(&self, r: &UnitQuaternion<f64>, offset: &Vector3<f64>) -> Option<TestStats> {
+    fn continuous_stats(
+        &self,
+        r: &UnitQuaternion<f64>,
+        offset: &Vector3<f64>,
+    ) -> Option<TestStats> {
         let s = self.watched_stats(r, offset, true)?;
         self.opts
             .criteria

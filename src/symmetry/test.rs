@@ -5,8 +5,8 @@
 //! point's distance to the nearest target point is taken. Distances are expressed as fractions of
 //! the object's diameter, so every threshold is relative to the object (docs/symmetry-test.md).
 
-use crate::mesh::Mesh;
 use super::grid::{Local, NearGrid};
+use crate::mesh::Mesh;
 use crate::so3::kdtree::KdTree;
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use nalgebra::{Point3, UnitQuaternion, Vector3};
