@@ -139,7 +139,7 @@ impl NearGrid {
             if ck >= 2 {
                 safe = safe.min(q[k] - (self.origin[k] + (ck - 1) as f32 * self.h));
             }
-            if ck + 2 <= self.dims[k] - 1 {
+            if ck + 2 < self.dims[k] {
                 safe = safe.min((self.origin[k] + (ck + 2) as f32 * self.h) - q[k]);
             }
         }
