@@ -5,7 +5,9 @@
 //! point's distance to the nearest target point is taken. Distances are expressed as fractions of
 //! the object's diameter, so every threshold is relative to the object (docs/symmetry-test.md).
 
+use super::grid::{Local, NearGrid};
 use crate::mesh::Mesh;
+use crate::so3::kdtree::KdTree;
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use nalgebra::{Point3, UnitQuaternion, Vector3};
 
@@ -15,7 +17,8 @@ pub struct SymmetryTest {
     pub center: Point3<f64>,
     /// Object diameter, in the mesh's unit.
     pub diameter: f64,
-    tree: ImmutableKdTree<f32, 3>,
+    tree: KdTree<3>,
+    grid: NearGrid,
     target: Vec<[f32; 3]>,
     /// Probe points relative to `center`, in units of the diameter.
     probe: Vec<Vector3<f32>>,
@@ -24,6 +27,8 @@ pub struct SymmetryTest {
     /// Median nearest-target distance of an unmoved probe point (the sampling noise floor), in
     /// units of the diameter.
     pub noise_floor: f64,
+    /// Mean nearest-target distance of an unmoved probe point, units of the diameter.
+    identity_mean: f64,
 }
 
 impl std::fmt::Debug for SymmetryTest {
@@ -73,6 +78,10 @@ impl TestStats {
 /// bounded search is several times faster than an unbounded one for such points.
 pub const DISTANCE_CAP: f64 = 0.1;
 
+/// Cell size of the grid that answers near-surface queries (units of d): a moved probe point
+/// within about this distance of the surface needs no tree walk.
+const GRID_CELL: f32 = 0.01;
+
 impl SymmetryTest {
     /// Distance (units of d) from `q` to the nearest target point, or `cap` when none is closer.
     #[inline]
@@ -84,14 +93,18 @@ impl SymmetryTest {
     #[inline]
     fn nearest_within(&self, q: &Vector3<f32>, radius: f64) -> Option<(f64, usize)> {
         let r2 = (radius * radius) as f32;
-        let hits = self
-            .tree
-            .query(&[q.x, q.y, q.z])
-            .nearest_n::<SquaredEuclidean<f32>>(std::num::NonZeroUsize::MIN)
-            .within(r2)
-            .execute();
-        hits.first()
-            .map(|h| ((h.distance as f64).sqrt(), h.item as usize))
+        let qa = [q.x, q.y, q.z];
+        let found = match self.grid.nearest_local(&qa) {
+            Local::Exact(d2, id) => (d2 < r2).then_some((d2, id)),
+            // Nothing is closer than `lower`.
+            Local::Beyond(lower, _, _) if r2 <= lower => None,
+            // The nearest point is no farther than `upper`: that bounds the tree walk.
+            Local::Beyond(_, upper, best) => self
+                .tree
+                .nearest_within(&qa, upper.min(r2))
+                .or(best.filter(|b| b.0 < r2)),
+        };
+        found.map(|(d2, id)| ((d2 as f64).sqrt(), id as usize))
     }
 
     /// One ICP-style update of the axis line's position for a rotation by `angle_rad` about
@@ -165,24 +178,29 @@ impl SymmetryTest {
         let probe: Vec<Vector3<f32>> = probe_src.points.iter().map(to_local).collect();
         let probe_normals: Vec<Vector3<f32>> =
             probe_src.normals.iter().map(|n| n.cast::<f32>()).collect();
-        // ImmutableKdTree construction only fails on an empty slice, which validation excludes.
-        let tree = match ImmutableKdTree::new_from_slice(&target_pts) {
-            Ok(t) => t,
-            Err(_) => {
-                ImmutableKdTree::new_from_slice(&[[0f32; 3]]).unwrap_or_else(|_| unreachable!())
-            }
-        };
+        let tree = KdTree::new(
+            target_pts
+                .iter()
+                .enumerate()
+                .map(|(i, p)| (i as u32, *p))
+                .collect(),
+        );
+        let grid = NearGrid::new(&target_pts, GRID_CELL);
         let mut test = SymmetryTest {
             center,
             diameter,
             tree,
+            grid,
             target: target_pts,
             probe,
             probe_normals,
             noise_floor: 0.0,
+            identity_mean: 0.0,
         };
         let mut d0 = test.distances(&UnitQuaternion::identity(), &Vector3::zeros(), usize::MAX);
-        test.noise_floor = median(&mut d0);
+        let s0 = stats_of(&mut d0);
+        test.noise_floor = s0.median;
+        test.identity_mean = s0.mean;
         test
     }
 
@@ -202,6 +220,39 @@ impl SymmetryTest {
             .take(n)
             .map(|p| self.nearest_capped(&(m * p + shift), DISTANCE_CAP))
             .collect()
+    }
+
+    /// [`Self::distances`] over every probe point, checked as it goes: after each `every` points
+    /// `give_up` sees the distances so far, and the computation stops with `None` as soon as it
+    /// returns true (a rotation whose failure is already certain needs no more queries).
+    pub fn distances_or_give_up(
+        &self,
+        r: &UnitQuaternion<f64>,
+        offset: &Vector3<f64>,
+        every: usize,
+        mut give_up: impl FnMut(&[f64]) -> bool,
+    ) -> Option<Vec<f64>> {
+        let m = r.to_rotation_matrix().matrix().cast::<f32>();
+        let o = offset.cast::<f32>();
+        let shift = o - m * o;
+        let every = every.max(1);
+        let mut d = Vec::with_capacity(self.probe.len());
+        for chunk in self.probe.chunks(every) {
+            d.extend(
+                chunk
+                    .iter()
+                    .map(|p| self.nearest_capped(&(m * p + shift), DISTANCE_CAP)),
+            );
+            if d.len() < self.probe.len() && give_up(&d) {
+                return None;
+            }
+        }
+        Some(d)
+    }
+
+    /// Mean distance of the unmoved probe (what any rotation's residual is compared with).
+    pub fn identity_mean(&self) -> f64 {
+        self.identity_mean
     }
 
     /// Mean of `min(d, cap)` over the first `n` probe points: a smooth, outlier-robust score for
@@ -271,14 +322,6 @@ impl SymmetryTest {
         let mut d = self.distances(r, offset, usize::MAX);
         stats_of(&mut d)
     }
-}
-
-fn median(d: &mut [f64]) -> f64 {
-    if d.is_empty() {
-        return 0.0;
-    }
-    d.sort_by(f64::total_cmp);
-    d[d.len() / 2]
 }
 
 /// Statistics of a distance sample (sorted in place).
