@@ -168,10 +168,10 @@ fn main() -> ExitCode {
 }
 
 fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
-    use gpsym::validate::{sweeps, validate_object, LossKind, ValidationOptions};
+    use gpsym::validate::{sweeps, validate_object_on, LossKind, SampleSet, ValidationOptions};
     let files = collect_inputs(&a.paths)?;
     let json_stdout = a.json.as_deref() == Some(Path::new("-"));
-    let analysed = analyze_all(&files, &a.analysis, json_stdout)?;
+    let analysed = analyze_all(&files, &a.analysis, a.json.is_some())?;
     let loss = match a.metric {
         LossArg::Amgpd => LossKind::Amgpd,
         LossArg::Agpd => LossKind::Agpd,
@@ -183,10 +183,12 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
         neighbours: a.neighbours,
         ..ValidationOptions::default()
     };
-    let pb = progress(analysed.len(), json_stdout, "validate");
+    // One sample set and descent graph for every object; no progress bar in --json mode.
+    let set = SampleSet::new(opts.samples, opts.neighbours);
+    let pb = progress(analysed.len(), a.json.is_some(), "validate");
     let mut reports = Vec::new();
     for an in &analysed {
-        let v = validate_object(an, loss, &opts)
+        let v = validate_object_on(an, loss, &opts, &set)
             .with_context(|| format!("validating {}", an.report.source))?;
         if let Some(png) = &a.png {
             let stem = Path::new(&an.report.source).with_extension("");

@@ -1,7 +1,8 @@
 //! `gpsym validate`: an object's loss landscape over SO(3), its minima, and whether every
 //! minimum is a correct pose (the paper's §3.5 validation, made into a CI check).
 //!
-//! Entry points: [`validate_object`] (one analysed mesh → [`Validation`]), [`LossKind`],
+//! Entry points: [`validate_object`] (one analysed mesh → [`Validation`]),
+//! [`validate_object_on`] with a shared [`SampleSet`] (many objects, one graph), [`LossKind`],
 //! [`sweeps`] (the paper's Fig. 1 curves).
 
 use crate::gp::{GpMetric, GroupedPrimitives};
@@ -95,21 +96,73 @@ pub fn distance_fn<'a>(
     }
 }
 
-/// Samples SO(3), evaluates the loss, runs the descent and classifies the minima.
+/// The SO(3) sample set of a validation run with its descent graph and covering radius:
+/// built once and shared by every object of a run (it does not depend on the object).
+#[derive(Debug, Clone)]
+pub struct SampleSet {
+    /// Super-Fibonacci rotations.
+    pub samples: Vec<UnitQuaternion<f64>>,
+    /// Their k-nearest-neighbour graph.
+    pub neighbours: Neighbours,
+    /// Covering radius estimate, degrees.
+    pub covering_radius_deg: f64,
+    /// Build times, milliseconds: "sample", "neighbour_graph", "covering_radius".
+    pub timings_ms: Vec<(&'static str, f64)>,
+}
+
+impl SampleSet {
+    /// `n` super-Fibonacci rotations, their `k`-nearest-neighbour graph and covering radius.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// let s = gpsym::validate::SampleSet::new(5000, 12);
+    /// assert_eq!(s.samples.len(), 5000);
+    /// assert_eq!(s.neighbours.k(), 12);
+    /// assert!(s.covering_radius_deg > 5.0 && s.covering_radius_deg < 20.0);
+    /// ```
+    pub fn new(n: usize, k: usize) -> SampleSet {
+        let t0 = Instant::now();
+        let samples = super_fibonacci(n);
+        let t_sample = t0.elapsed().as_secs_f64() * 1e3;
+        let t1 = Instant::now();
+        let neighbours = Neighbours::build(&samples, k);
+        let t_graph = t1.elapsed().as_secs_f64() * 1e3;
+        let t2 = Instant::now();
+        let covering_radius_deg = covering_radius_deg(&samples, 2000, 11);
+        let t_cover = t2.elapsed().as_secs_f64() * 1e3;
+        SampleSet {
+            samples,
+            neighbours,
+            covering_radius_deg,
+            timings_ms: vec![
+                ("sample", t_sample),
+                ("neighbour_graph", t_graph),
+                ("covering_radius", t_cover),
+            ],
+        }
+    }
+}
+
+/// Samples SO(3), evaluates the loss, runs the descent and classifies the minima
+/// ([`SampleSet::new`] then [`validate_object_on`]).
 pub fn validate_object(
     analysed: &Analysed,
     loss: LossKind,
     opts: &ValidationOptions,
 ) -> Result<Validation> {
-    let t0 = Instant::now();
-    let samples = super_fibonacci(opts.samples);
-    let t_sample = t0.elapsed().as_secs_f64() * 1e3;
-    let t1 = Instant::now();
-    let neighbours = Neighbours::build(&samples, opts.neighbours);
-    let t_graph = t1.elapsed().as_secs_f64() * 1e3;
-    let t2 = Instant::now();
-    let covering = covering_radius_deg(&samples, 2000, 11);
-    let t_cover = t2.elapsed().as_secs_f64() * 1e3;
+    let set = SampleSet::new(opts.samples, opts.neighbours);
+    validate_object_on(analysed, loss, opts, &set)
+}
+
+/// [`validate_object`] on a prebuilt sample set (`opts.samples` and `opts.neighbours` are
+/// ignored: the set's own are used). The report's timings include the set's build times.
+pub fn validate_object_on(
+    analysed: &Analysed,
+    loss: LossKind,
+    opts: &ValidationOptions,
+    set: &SampleSet,
+) -> Result<Validation> {
     let center = analysed.symmetry.set.center;
     let points = analysed
         .mesh
@@ -117,26 +170,26 @@ pub fn validate_object(
         .points;
     let distance = distance_fn(analysed, loss, &points, center);
     let t3 = Instant::now();
-    let values = distance(&samples);
+    let values = distance(&set.samples);
     let t_eval = t3.elapsed().as_secs_f64() * 1e3;
-    let landscape = Landscape::from_values(samples, values)?;
+    let landscape = Landscape::from_values(set.samples.clone(), values)?;
     let meta = ReportMeta {
         source: analysed.report.source.clone(),
         category: analysed.report.category,
         metric: loss.name(&analysed.report.gp).to_string(),
-        covering_radius_deg: covering,
+        covering_radius_deg: set.covering_radius_deg,
     };
     let mut report = validate_landscape(
         &landscape,
-        &neighbours,
+        &set.neighbours,
         &distance,
         &analysed.symmetry.set,
         &meta,
         &opts.minima,
     )?;
-    report.timings_ms.insert("sample".into(), t_sample);
-    report.timings_ms.insert("neighbour_graph".into(), t_graph);
-    report.timings_ms.insert("covering_radius".into(), t_cover);
+    for (name, t) in &set.timings_ms {
+        report.timings_ms.insert((*name).into(), *t);
+    }
     report.timings_ms.insert("evaluate".into(), t_eval);
     Ok(Validation {
         report,

@@ -41,13 +41,23 @@ pub struct MinimaOptions {
     pub confirm_candidates: usize,
     /// At most this many rounds of [`confirm_minima`] (default 400).
     pub confirm_rounds: usize,
+    /// Plateau-aware minima: a terminal sample is a minimum only if its plateau (the samples
+    /// connected to it through the graph whose values are within `plateau_tol` above its
+    /// value) has no strictly lower sample; otherwise the descent continues from the lowest
+    /// one. Default true.
+    pub plateau: bool,
+    /// Absolute value tolerance of a plateau (default 0: exactly equal values;
+    /// [`validate_landscape`](super::validate_landscape) sets 1e-6 × the value range, above
+    /// the f32 rounding of the batched kernels).
+    pub plateau_tol: f64,
 }
 
 impl MinimaOptions {
     /// The defaults for a sample set with covering radius `covering_radius_deg`: merge radius
     /// 2 × covering radius, escape radius 3 × covering radius, first refinement step =
     /// covering radius, last step 0.05°, 100 refinement rounds, at most 2000 refined minima;
-    /// confirmation with 256 candidates × at most 400 rounds.
+    /// confirmation with 256 candidates × at most 400 rounds; plateau-aware minima with exact
+    /// value ties.
     pub fn from_covering_radius_deg(covering_radius_deg: f64) -> MinimaOptions {
         let cov = covering_radius_deg.to_radians();
         MinimaOptions {
@@ -61,6 +71,8 @@ impl MinimaOptions {
             seed: 0x6770_7379_6d00_0001,
             confirm_candidates: 256,
             confirm_rounds: 400,
+            plateau: true,
+            plateau_tol: 0.0,
         }
     }
 }
@@ -211,7 +223,19 @@ pub fn find_minima(
         .minima
         .par_iter()
         .filter(|&&t| (t as usize) < landscape.samples.len())
-        .map(|&t| (t, escape_target(landscape, descent, neighbours, t, opts)))
+        .map(|&t| {
+            let p = if opts.plateau {
+                plateau_exit(landscape, descent, neighbours, t, opts.plateau_tol)
+            } else {
+                t
+            };
+            let h = if p == t {
+                escape_target(landscape, descent, neighbours, t, opts)
+            } else {
+                p
+            };
+            (t, h)
+        })
         .collect();
     let mut basin: HashMap<u32, u32> = HashMap::new();
     for (&t, &b) in descent.minima.iter().zip(&descent.basin) {
@@ -496,6 +520,73 @@ pub fn confirm_minima(
     }
     for m in minima.iter_mut() {
         m.confirmed = true;
+    }
+}
+
+/// Most samples one plateau flood fill visits.
+const PLATEAU_MAX_VISIT: usize = 200_000;
+
+/// The terminal that terminal `t` drains to across its plateau: flood-fills the samples
+/// connected to `t` whose values are ≤ v_t + `tol`; if one of them is strictly lower than
+/// `t` (by the (value, index) key of the descent), the descent continues from the lowest one
+/// (its terminal), else `t` is a minimum. Visits at most `PLATEAU_MAX_VISIT` samples.
+fn plateau_exit(
+    landscape: &Landscape,
+    descent: &Descent,
+    neighbours: &Neighbours,
+    t: u32,
+    tol: f64,
+) -> u32 {
+    let n = landscape.samples.len();
+    let value = |i: u32| -> f64 {
+        let v = landscape
+            .values
+            .get(i as usize)
+            .copied()
+            .unwrap_or(f64::NAN);
+        if v.is_nan() {
+            f64::INFINITY
+        } else {
+            v
+        }
+    };
+    let vt = value(t);
+    if !vt.is_finite() || (t as usize) >= n {
+        return t;
+    }
+    let level = vt + tol.max(0.0);
+    let mut best = (vt, t);
+    let mut seen: std::collections::HashSet<u32> = std::collections::HashSet::new();
+    seen.insert(t);
+    let mut stack = vec![t];
+    while let Some(i) = stack.pop() {
+        if seen.len() >= PLATEAU_MAX_VISIT {
+            break;
+        }
+        for &j in neighbours.neighbours(i as usize) {
+            if j as usize >= n || !seen.insert(j) {
+                continue;
+            }
+            let vj = value(j);
+            if vj > level {
+                continue;
+            }
+            if vj < best.0 || (vj == best.0 && j < best.1) {
+                best = (vj, j);
+            }
+            stack.push(j);
+        }
+    }
+    if best.1 == t {
+        return t;
+    }
+    // The lowest plateau sample may itself descend further; its terminal is lower than `t`
+    // or equal to it in value with a smaller index, so hop chains strictly decrease.
+    let end = descent.terminal.get(best.1 as usize).copied().unwrap_or(t);
+    if (value(end), end) < (vt, t) {
+        end
+    } else {
+        t
     }
 }
 

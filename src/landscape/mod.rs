@@ -15,7 +15,9 @@
 //!   basins;
 //! - [`find_minima`] with [`MinimaOptions`]: let stalled terminals escape, cluster, refine
 //!   locally ([`refine_minima`]); [`confirm_minima`]: a randomised local search that
-//!   confirms suspicious minima before they are reported as incorrect;
+//!   confirms suspicious minima before they are reported as incorrect; [`polish_minima`]
+//!   ([`PolishOptions`]): sphere descent, a continuous local optimiser for the non-smooth
+//!   kinks of A(M)GPD, run on every minimum still off the symmetry set;
 //! - [`validate`] / [`validate_landscape`] with [`ValidateOptions`]: the whole pipeline,
 //!   returning a [`ValidateReport`] (serde) of [`MinimumRecord`]s and [`MissedSymmetry`]s;
 //! - [`sweep`]: the distance along a one-parameter rotation about an axis (paper Fig. 1).
@@ -26,12 +28,14 @@
 
 mod descent;
 mod minima;
+mod polish;
 mod report;
 #[cfg(test)]
 mod tests;
 
 pub use descent::Descent;
 pub use minima::{confirm_minima, find_minima, refine_minima, MinimaOptions, Minimum};
+pub use polish::{polish_minima, PolishOptions};
 pub use report::{
     validate, validate_landscape, MinimumKind, MinimumRecord, MissedSymmetry, ReportMeta,
     ValidateOptions, ValidateReport,

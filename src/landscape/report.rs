@@ -8,6 +8,7 @@ use serde::Serialize;
 
 use super::descent::Descent;
 use super::minima::{confirm_minima, find_minima, merge_close, MinimaOptions, Minimum};
+use super::polish::{polish_minima, PolishOptions};
 use super::Landscape;
 use crate::so3::{geodesic_angle, rotation_vector, Neighbours};
 use crate::symmetry::SymmetrySet;
@@ -94,7 +95,8 @@ pub struct ValidateReport {
     /// Covering radius (dispersion) of the sample set, degrees.
     pub covering_radius_deg: f64,
     /// Wall-clock times of the stages, milliseconds: "evaluate" (only from [`validate`]),
-    /// "descent", "minima" (escape, clustering, refinement), "confirm", "classify" (continuum
+    /// "descent", "minima" (plateaus, escape, clustering, refinement), "confirm", "polish",
+    /// "classify" (continuum
     /// detection included), "total".
     pub timings_ms: BTreeMap<String, f64>,
     /// Point minima counted in the rotation-vector ball as the paper does: a rotation by π
@@ -157,6 +159,12 @@ pub struct ValidateOptions {
     pub confirm: bool,
     /// Confirm at most this many (the lowest) suspicious minima (default 200).
     pub max_confirmed: usize,
+    /// Run sphere descent ([`polish_minima`](super::polish_minima)) on the minima still off
+    /// the symmetry set after confirmation (default true; at most `max_confirmed` of them).
+    pub polish: bool,
+    /// Plateau tolerance of the descent's minima, as a fraction of the value range (default
+    /// 1e-6; see [`MinimaOptions::plateau`](super::MinimaOptions::plateau)).
+    pub plateau_rel: f64,
     /// A minimum's value is "equal to the global minimum" within this fraction of the value
     /// range (default 0.01) when forming circle and everywhere records.
     pub value_tol_rel: f64,
@@ -179,6 +187,8 @@ impl Default for ValidateOptions {
             max_refined: 2000,
             confirm: true,
             max_confirmed: 200,
+            polish: true,
+            plateau_rel: 1e-6,
             value_tol_rel: 0.01,
             escape_factor: 3.0,
             circle_points: 360,
@@ -372,6 +382,7 @@ pub fn validate_landscape(
         mopts.refine = opts.refine;
         mopts.min_step_rad = opts.min_step_deg.to_radians();
         mopts.max_refined = opts.max_refined;
+        mopts.plateau_tol = opts.plateau_rel * (vmax - vmin).max(0.0);
         let mut minima = find_minima(landscape, &descent, neighbours, &distance, &mopts);
         timings.insert("minima".to_string(), ms(t));
 
@@ -392,6 +403,27 @@ pub fn validate_landscape(
             }
         }
         timings.insert("confirm".to_string(), ms(t));
+
+        // Sphere descent from the minima still off the set: a saddle or a narrow valley of the
+        // non-smooth distance is left along its floor; a genuine minimum stays.
+        let t = Instant::now();
+        if opts.polish && !set.spherical {
+            let idx: Vec<usize> = (0..minima.len())
+                .filter(|&i| set.distance_rad(&minima[i].rotation) > tol)
+                .take(opts.max_confirmed)
+                .collect();
+            if !idx.is_empty() {
+                let mut popts = PolishOptions::from_covering_radius_deg(cov_deg);
+                popts.flat_tol = 0.25 * (vmax - vmin).max(0.0) * popts.lattice_step_rad;
+                let mut sub: Vec<Minimum> = idx.iter().map(|&i| minima[i].clone()).collect();
+                polish_minima(&mut sub, &distance, &popts);
+                for (m, &i) in sub.into_iter().zip(&idx) {
+                    minima[i] = m;
+                }
+                minima = merge_close(minima, mopts.merge_radius_rad);
+            }
+        }
+        timings.insert("polish".to_string(), ms(t));
 
         let t = Instant::now();
         let gmin = minima.iter().map(|m| m.value).fold(f64::INFINITY, f64::min);
