@@ -245,49 +245,47 @@ fn pyramid_agpd_has_an_incorrect_flip_minimum() {
 }
 
 #[test]
-fn pyramid_mgpd_order_3_has_false_minima() {
-    // A finding, not a test artefact: with a unit apex and a unit base ring of 3 points, MGPD
-    // has a continuum of non-strict local minima at value exactly 1 (two base points tied at
-    // distance 1 = 2·sin 30°, the apex term below 1), 75–82° from the symmetry set. A strong
-    // random search from them does not go below 1 (checked by hand); the validator reports
-    // them as incorrect. The check below repeats a small version of that search.
+fn pyramid_mgpd_order_3_plateau_points_are_not_minima() {
+    // With a unit apex and a unit base ring of 3 points, MGPD has curves of equal values at
+    // exactly 1 (two base points tied at distance 1 = 2·sin 30°, the apex term below 1),
+    // 75–82° from the symmetry set. Session 1 reported them as incorrect minima: nothing
+    // within 2° of them is lower. They are plateau points: the plateau search follows the
+    // flat curve to a lower point, and only the three rotations of the axis remain.
     let s = setup(50_000);
     let gp = pyramid_gp(GpMetric::Mgpd, 3);
     let set = set_of(close(&[rot(Vector3::z(), 120.0)]));
-    let r = run(&s, &gp, &set, 2);
-    let info = summary(&r);
-    assert!(r.missed_symmetries.is_empty(), "{info}");
-    assert_eq!(r.minima.iter().filter(|m| m.correct).count(), 3, "{info}");
-    assert!(r.incorrect_minima > 0, "{info}");
-    let worst = r.worst_incorrect.as_ref().expect("incorrect minimum");
+    let land = Landscape::evaluate(s.samples.clone(), gpd(&gp));
+    let meta = ReportMeta {
+        source: "pyramid 3".into(),
+        category: 2,
+        metric: "MGPD".into(),
+        covering_radius_deg: s.cov,
+    };
+    let with = |polish: bool| {
+        let opts = ValidateOptions {
+            polish,
+            ..ValidateOptions::default()
+        };
+        validate_landscape(&land, &s.nb, gpd(&gp), &set, &meta, &opts).expect("ok")
+    };
+    let old = with(false);
+    let info = summary(&old);
+    assert!(old.incorrect_minima > 0, "{info}");
+    let worst = old.worst_incorrect.as_ref().expect("incorrect minimum");
     assert!((worst.value - 1.0).abs() < 1e-3, "{info}");
     assert!(worst.distance_to_symmetry_deg > 60.0, "{info}");
-    use rand::{Rng, SeedableRng};
-    let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
-    let q = UnitQuaternion::from_scaled_axis(Vector3::from(worst.rotation_vector_rad));
-    let f = gpd(&gp);
-    for radius_deg in [1e-3, 0.1, 2.0] {
-        let cands: Vec<UnitQuaternion<f64>> = (0..4000)
-            .map(|_| {
-                let d = Vector3::new(
-                    rng.random::<f64>() - 0.5,
-                    rng.random::<f64>() - 0.5,
-                    rng.random::<f64>() - 0.5,
-                )
-                .normalize();
-                UnitQuaternion::from_scaled_axis(d * f64::to_radians(radius_deg)) * q
-            })
-            .collect();
-        let lowest = f(&cands).into_iter().fold(f64::INFINITY, f64::min);
-        assert!(lowest > 1.0 - 1e-9, "radius {radius_deg}°: {lowest}");
-    }
+    let r = with(true);
+    let info = summary(&r);
+    assert!(r.missed_symmetries.is_empty(), "{info}");
+    assert_eq!(r.incorrect_minima, 0, "{info}");
+    assert_eq!(r.minima.iter().filter(|m| m.correct).count(), 3, "{info}");
 }
 
 #[test]
 fn escape_and_confirmation_remove_stalls() {
-    // Pure greedy descent + pattern search (escape and confirmation off) stalls in the cube's
-    // non-smooth AGPD valleys at 10^5 samples, k = 12; either stage alone removes every false
-    // minimum.
+    // Pure greedy descent + pattern search (escape, confirmation and polish off) stalls in
+    // the cube's non-smooth AGPD valleys at 10^5 samples, k = 12; any one of the three stages
+    // alone removes every false minimum.
     let s = setup(100_000);
     let gp = cube_gp();
     let set = set_of(close(&[rot(Vector3::z(), 90.0), rot(Vector3::x(), 90.0)]));
@@ -298,26 +296,32 @@ fn escape_and_confirmation_remove_stalls() {
         metric: "AGPD".into(),
         covering_radius_deg: s.cov,
     };
-    let with = |escape: bool, confirm: bool| {
+    let with = |escape: bool, confirm: bool, polish: bool| {
         let opts = ValidateOptions {
             escape_factor: if escape { 3.0 } else { 0.0 },
             confirm,
+            polish,
             ..ValidateOptions::default()
         };
         validate_landscape(&land, &s.nb, gpd(&gp), &set, &meta, &opts).expect("ok")
     };
-    let neither = with(false, false);
+    let neither = with(false, false, false);
     assert!(neither.incorrect_minima > 0, "{}", summary(&neither));
-    for (escape, confirm) in [(true, false), (false, true), (true, true)] {
-        let r = with(escape, confirm);
+    for (escape, confirm, polish) in [
+        (true, false, false),
+        (false, true, false),
+        (false, false, true),
+        (true, true, true),
+    ] {
+        let r = with(escape, confirm, polish);
         let info = summary(&r);
         assert_eq!(
             r.incorrect_minima, 0,
-            "escape {escape} confirm {confirm}: {info}"
+            "escape {escape} confirm {confirm} polish {polish}: {info}"
         );
         assert_eq!(
             r.minima_in_ball, 33,
-            "escape {escape} confirm {confirm}: {info}"
+            "escape {escape} confirm {confirm} polish {polish}: {info}"
         );
     }
 }
@@ -328,7 +332,8 @@ fn mgpd_square_pyramid_has_a_genuine_false_minimum() {
     // MGPD minima at value 2·sin(π/8) ≈ 0.7654 (base points tied at 45° from their nearest
     // rotated points), 54–62° from the symmetry set. The validator finds them at ≥ 3·10⁵
     // super-Fibonacci samples (6 at 3·10⁵, 14 at 10⁶). This rotation is one of them after a
-    // long random search; nothing within 2° of it is lower.
+    // long random search; nothing within 2° of it is lower (non-strict: whether its flat set
+    // leads lower further away is what the plateau search of `polish_minima` decides).
     let gp = pyramid_gp(GpMetric::Mgpd, 4);
     let f = gpd(&gp);
     let limit = 2.0 * (PI / 8.0).sin();
@@ -656,4 +661,131 @@ fn other_sizes() {
             }
         }
     }
+}
+
+fn minimum_at(q: UnitQuaternion<f64>, value: f64) -> Minimum {
+    Minimum {
+        rotation: q,
+        value,
+        sample: 0,
+        terminals: vec![0],
+        basin_samples: 1,
+        refined: true,
+        confirmed: false,
+    }
+}
+
+#[test]
+fn plateau_flood_fill_removes_false_plateau_minima() {
+    // A bowl of radius 1 rad around the identity on an exactly flat plateau, then the same
+    // plateau with rounding-level noise. Greedy descent drains exact ties towards smaller
+    // indices only, so plateau samples whose neighbours all have larger indices became false
+    // minima; the plateau flood fill sends them to the bowl.
+    let s = setup(20_000);
+    let clean: Vec<f64> = s.samples.iter().map(|q| q.angle().min(1.0)).collect();
+    let noisy: Vec<f64> = clean
+        .iter()
+        .enumerate()
+        .map(|(i, &v)| {
+            if v >= 1.0 {
+                v + 1e-9 * ((i * 7919) % 101) as f64
+            } else {
+                v
+            }
+        })
+        .collect();
+    let unused = |r: &[UnitQuaternion<f64>]| vec![f64::NAN; r.len()];
+    for (values, tol) in [(clean, 0.0), (noisy, 1e-6)] {
+        let land = Landscape::from_values(s.samples.clone(), values).expect("lengths");
+        let descent = Descent::run(&land.values, &s.nb);
+        let mut opts = MinimaOptions::from_covering_radius_deg(s.cov);
+        opts.escape_radius_rad = 0.0;
+        opts.refine = false;
+        opts.plateau = false;
+        let old = find_minima(&land, &descent, &s.nb, unused, &opts);
+        assert!(old.len() > 1, "old descent: {} minima", old.len());
+        assert!(old.iter().any(|m| m.value >= 1.0));
+        opts.plateau = true;
+        opts.plateau_tol = tol;
+        let new = find_minima(&land, &descent, &s.nb, unused, &opts);
+        assert_eq!(new.len(), 1, "tol {tol}: {:?}", new.iter().map(|m| m.value).collect::<Vec<_>>());
+        assert!(new[0].value < 0.1);
+        assert_eq!(new[0].basin_samples, s.samples.len());
+    }
+}
+
+#[test]
+fn sphere_descent_leaves_a_thin_saddle() {
+    // A thin asymmetric GP (primitives at 10, 1, 1 along x, y, z), like the YCB banana: near
+    // the half-turn about the long axis AGPD descends only inside a cone a fraction of a
+    // degree wide about the rotation about x (every lateral move costs the long tip), so a
+    // stall there is a saddle. Sphere descent walks it down to the identity; the identity,
+    // a genuine minimum, stays put.
+    let gp = GroupedPrimitives {
+        metric: GpMetric::Agpd,
+        groups: vec![
+            vec![origin()],
+            vec![Point3::new(10.0, 0.0, 0.0)],
+            vec![Point3::new(0.0, 1.0, 0.0)],
+            vec![Point3::new(0.0, 0.0, 1.0)],
+        ],
+    };
+    let f = gpd(&gp);
+    let stall = rot(Vector3::new(1.0, 0.002, -0.001), 179.0);
+    let v = f(&[stall])[0];
+    assert!(v > 0.9, "{v}");
+    let mut m = vec![minimum_at(stall, v), minimum_at(UnitQuaternion::identity(), 0.0)];
+    polish_minima(&mut m, &f, &PolishOptions::from_covering_radius_deg(5.3));
+    assert!(m[0].value < 0.01, "{}", m[0].value);
+    assert!(m[0].rotation.angle().to_degrees() < 1.0);
+    assert_eq!(m[1].rotation, UnitQuaternion::identity());
+}
+
+/// Rotation-vector coordinates near the identity.
+fn rv(q: &UnitQuaternion<f64>) -> Vector3<f64> {
+    q.scaled_axis()
+}
+
+#[test]
+fn plateau_search_leaves_a_flat_curve_with_an_exit() {
+    // f = 1 along the segment x ∈ [−0.5, 0] of the x axis (rotation vectors), rising steeply
+    // off it, and descending for x > 0: the start is a plateau point, not a minimum. Sphere
+    // descent alone cannot see the exit 0.3 rad away; the plateau search reaches it.
+    let f = |r: &[UnitQuaternion<f64>]| -> Vec<f64> {
+        r.iter()
+            .map(|q| {
+                let v = rv(q);
+                1.0 - v.x.clamp(0.0, 0.2) + (v.x + 0.5).min(0.0).abs() + 10.0 * v.yz().norm()
+            })
+            .collect()
+    };
+    let start = UnitQuaternion::from_scaled_axis(Vector3::new(-0.3, 0.0, 0.0));
+    let mut opts = PolishOptions::from_covering_radius_deg(5.3);
+    let mut m = vec![minimum_at(start, 1.0)];
+    polish_minima(&mut m, f, &opts);
+    assert_eq!(m[0].rotation, start, "no plateau search: stays");
+    opts.flat_tol = 0.25 * 10.0 * opts.lattice_step_rad;
+    polish_minima(&mut m, f, &opts);
+    assert!(m[0].value < 0.81, "{}", m[0].value);
+    assert!(rv(&m[0].rotation).x > 0.19);
+}
+
+#[test]
+fn plateau_search_keeps_a_genuine_flat_minimum() {
+    // The same flat segment, rising at both ends: a genuine (non-strict) minimum stays.
+    let f = |r: &[UnitQuaternion<f64>]| -> Vec<f64> {
+        r.iter()
+            .map(|q| {
+                let v = rv(q);
+                1.0 + (v.x.abs() - 0.2).max(0.0) + 10.0 * v.yz().norm()
+            })
+            .collect()
+    };
+    let start = UnitQuaternion::from_scaled_axis(Vector3::new(0.05, 0.0, 0.0));
+    let mut opts = PolishOptions::from_covering_radius_deg(5.3);
+    opts.flat_tol = 0.25 * 10.0 * opts.lattice_step_rad;
+    let mut m = vec![minimum_at(start, 1.0)];
+    polish_minima(&mut m, f, &opts);
+    assert_eq!(m[0].rotation, start);
+    assert_eq!(m[0].value, 1.0);
 }
