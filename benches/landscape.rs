@@ -145,9 +145,55 @@ fn bench_size(c: &mut Criterion, n: usize, label: &str) {
     g.finish();
 }
 
+/// The complete pipeline of one object from nothing: super-Fibonacci sampling, neighbour
+/// graph, covering radius, evaluation, descent, minima (plateaus, escape, refinement),
+/// confirmation, polish and classification. The number the 2 s target refers to.
+fn pipeline(c: &mut Criterion) {
+    let gp = gpsym::gp::GroupedPrimitives {
+        metric: gpsym::gp::GpMetric::Agpd,
+        groups: cube_groups(),
+    };
+    let origin = Point3::origin();
+    // The batched f32 kernel `gpsym validate` uses.
+    let distance = |r: &[UnitQuaternion<f64>]| gpsym::metric::amgpd_batch(&gp, &origin, r);
+    let set = SymmetrySet {
+        center: Point3::origin(),
+        discrete: octahedral(),
+        continuous_axis: None,
+        spherical: false,
+    };
+    let mut g = c.benchmark_group("pipeline 10^6");
+    g.sample_size(10).measurement_time(Duration::from_secs(20));
+    g.bench_function(
+        "sample + graph + evaluate + descent + minima + classify",
+        |b| {
+            b.iter(|| {
+                let s = gpsym::validate::SampleSet::new(1_000_000, 12);
+                let land = Landscape::evaluate(s.samples.clone(), distance);
+                let meta = ReportMeta {
+                    source: "synthetic cube".into(),
+                    category: 5,
+                    metric: "AGPD".into(),
+                    covering_radius_deg: s.covering_radius_deg,
+                };
+                validate_landscape(
+                    &land,
+                    &s.neighbours,
+                    distance,
+                    &set,
+                    &meta,
+                    &ValidateOptions::default(),
+                )
+            })
+        },
+    );
+    g.finish();
+}
+
 fn landscape(c: &mut Criterion) {
     bench_size(c, 100_000, "landscape 10^5");
     bench_size(c, 1_000_000, "landscape 10^6");
+    pipeline(c);
 }
 
 criterion_group!(benches, landscape);

@@ -83,6 +83,10 @@ struct ValidateArgs {
     /// Write PNG figures: the three panels and the Fig. 1 sweep (for several objects, a directory).
     #[arg(long)]
     png: Option<PathBuf>,
+    /// An object known to have incorrect minima (a path suffix such as `obj_000027.ply`;
+    /// repeatable): it does not fail the run, but it does when it no longer has any (stale).
+    #[arg(long = "known-incorrect")]
+    known_incorrect: Vec<String>,
     #[command(flatten)]
     analysis: AnalysisArgs,
 }
@@ -284,7 +288,25 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
             );
         }
     }
+    let known = |r: &gpsym::landscape::ValidateReport| {
+        a.known_incorrect
+            .iter()
+            .any(|k| r.source.ends_with(k.as_str()))
+    };
     let bad = reports.iter().filter(|r| r.incorrect_minima > 0).count();
+    let new_bad = reports
+        .iter()
+        .filter(|r| r.incorrect_minima > 0 && !known(r))
+        .count();
+    let stale: Vec<&String> = a
+        .known_incorrect
+        .iter()
+        .filter(|k| {
+            !reports
+                .iter()
+                .any(|r| r.incorrect_minima > 0 && r.source.ends_with(k.as_str()))
+        })
+        .collect();
     if !json_stdout {
         println!(
             "{} of {} objects have only correct minima under {}",
@@ -292,8 +314,14 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
             reports.len(),
             reports.first().map_or("-", |r| r.metric.as_str())
         );
+        if bad > new_bad {
+            println!("{} of them known (--known-incorrect)", bad - new_bad);
+        }
     }
-    Ok(if bad == 0 {
+    for k in &stale {
+        eprintln!("error: --known-incorrect {k}: no such object with incorrect minima (stale)");
+    }
+    Ok(if new_bad == 0 && stale.is_empty() {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)

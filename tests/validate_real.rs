@@ -56,5 +56,9 @@ fn tless_27_mgpd_keeps_only_its_genuine_wrong_minima() {
     };
     let an = analyze_file(&path, &es6d).expect("analysis");
     let v = validate_object_on(&an, LossKind::Amgpd, &opts, &set).expect("validate");
-    assert_eq!(v.report.incorrect_minima, 0, "{:?}", v.report.worst_incorrect);
+    assert_eq!(
+        v.report.incorrect_minima, 0,
+        "{:?}",
+        v.report.worst_incorrect
+    );
 }

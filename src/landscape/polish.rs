@@ -69,7 +69,11 @@ impl PolishOptions {
         let cov = covering_radius_deg.to_radians();
         let min = 0.1f64.to_radians();
         PolishOptions {
-            radius_max_rad: if cov.is_finite() && cov > min { cov } else { 4.0 * min },
+            radius_max_rad: if cov.is_finite() && cov > min {
+                cov
+            } else {
+                4.0 * min
+            },
             radius_min_rad: min,
             probe_directions: 96,
             angle_min_rad: 1e-4,
@@ -148,7 +152,9 @@ impl SphereSearch {
         out: &mut Vec<Vector3<f64>>,
     ) {
         match self.phase {
-            SPhase::Probe => out.extend(dirs.iter().map(|d| spin * d).filter(|w| self.admissible(w))),
+            SPhase::Probe => {
+                out.extend(dirs.iter().map(|d| spin * d).filter(|w| self.admissible(w)))
+            }
             SPhase::Pattern { u, sigma, .. } => {
                 let t1 = orthogonal(&u);
                 let t2 = u.cross(&t1);
@@ -353,10 +359,7 @@ fn plateau_exits(
             f.frontier.push(keys[c]);
         }
     }
-    floods
-        .into_iter()
-        .map(|f| f.and_then(|f| f.exit))
-        .collect()
+    floods.into_iter().map(|f| f.and_then(|f| f.exit)).collect()
 }
 
 /// Polishes `minima` in place on `distance` (ground truth identity, one value per rotation):

@@ -708,7 +708,12 @@ fn plateau_flood_fill_removes_false_plateau_minima() {
         opts.plateau = true;
         opts.plateau_tol = tol;
         let new = find_minima(&land, &descent, &s.nb, unused, &opts);
-        assert_eq!(new.len(), 1, "tol {tol}: {:?}", new.iter().map(|m| m.value).collect::<Vec<_>>());
+        assert_eq!(
+            new.len(),
+            1,
+            "tol {tol}: {:?}",
+            new.iter().map(|m| m.value).collect::<Vec<_>>()
+        );
         assert!(new[0].value < 0.1);
         assert_eq!(new[0].basin_samples, s.samples.len());
     }
@@ -734,7 +739,10 @@ fn sphere_descent_leaves_a_thin_saddle() {
     let stall = rot(Vector3::new(1.0, 0.002, -0.001), 179.0);
     let v = f(&[stall])[0];
     assert!(v > 0.9, "{v}");
-    let mut m = vec![minimum_at(stall, v), minimum_at(UnitQuaternion::identity(), 0.0)];
+    let mut m = vec![
+        minimum_at(stall, v),
+        minimum_at(UnitQuaternion::identity(), 0.0),
+    ];
     polish_minima(&mut m, &f, &PolishOptions::from_covering_radius_deg(5.3));
     assert!(m[0].value < 0.01, "{}", m[0].value);
     assert!(m[0].rotation.angle().to_degrees() < 1.0);
