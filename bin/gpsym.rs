@@ -153,6 +153,10 @@ struct ValidateArgs {
     /// Write PNG figures: the three panels and the Fig. 1 sweep (for several objects, a directory).
     #[arg(long)]
     png: Option<PathBuf>,
+    /// An object known to have incorrect minima (a path suffix such as `obj_000027.ply`;
+    /// repeatable): it does not fail the run, but it does when it no longer has any (stale).
+    #[arg(long = "known-incorrect")]
+    known_incorrect: Vec<String>,
     #[command(flatten)]
     analysis: AnalysisArgs,
 }
@@ -276,10 +280,10 @@ fn run_synth(a: SynthArgs) -> Result<ExitCode> {
 }
 
 fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
-    use gpsym::validate::{sweeps, validate_object, LossKind, ValidationOptions};
+    use gpsym::validate::{sweeps, validate_object_on, LossKind, SampleSet, ValidationOptions};
     let files = collect_inputs(&a.paths)?;
     let json_stdout = a.json.as_deref() == Some(Path::new("-"));
-    let analysed = analyze_all(&files, &a.analysis, json_stdout)?;
+    let analysed = analyze_all(&files, &a.analysis, a.json.is_some())?;
     let loss = match a.metric {
         LossArg::Amgpd => LossKind::Amgpd,
         LossArg::Agpd => LossKind::Agpd,
@@ -291,10 +295,12 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
         neighbours: a.neighbours,
         ..ValidationOptions::default()
     };
-    let pb = progress(analysed.len(), json_stdout, "validate");
+    // One sample set and descent graph for every object; no progress bar in --json mode.
+    let set = SampleSet::new(opts.samples, opts.neighbours);
+    let pb = progress(analysed.len(), a.json.is_some(), "validate");
     let mut reports = Vec::new();
     for an in &analysed {
-        let v = validate_object(an, loss, &opts)
+        let v = validate_object_on(an, loss, &opts, &set)
             .with_context(|| format!("validating {}", an.report.source))?;
         if let Some(png) = &a.png {
             let stem = Path::new(&an.report.source).with_extension("");
@@ -390,7 +396,25 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
             );
         }
     }
+    let known = |r: &gpsym::landscape::ValidateReport| {
+        a.known_incorrect
+            .iter()
+            .any(|k| r.source.ends_with(k.as_str()))
+    };
     let bad = reports.iter().filter(|r| r.incorrect_minima > 0).count();
+    let new_bad = reports
+        .iter()
+        .filter(|r| r.incorrect_minima > 0 && !known(r))
+        .count();
+    let stale: Vec<&String> = a
+        .known_incorrect
+        .iter()
+        .filter(|k| {
+            !reports
+                .iter()
+                .any(|r| r.incorrect_minima > 0 && r.source.ends_with(k.as_str()))
+        })
+        .collect();
     if !json_stdout {
         println!(
             "{} of {} objects have only correct minima under {}",
@@ -398,8 +422,14 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
             reports.len(),
             reports.first().map_or("-", |r| r.metric.as_str())
         );
+        if bad > new_bad {
+            println!("{} of them known (--known-incorrect)", bad - new_bad);
+        }
     }
-    Ok(if bad == 0 {
+    for k in &stale {
+        eprintln!("error: --known-incorrect {k}: no such object with incorrect minima (stale)");
+    }
+    Ok(if new_bad == 0 && stale.is_empty() {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)
