@@ -57,7 +57,7 @@ fn project(objects: &[RenderObject<'_>], cam: &Camera) -> Vec<ProjTri> {
                 cam_pts[f[2] as usize],
             ];
             if c.iter()
-                .any(|p| !(p[2] > NEAR_MM) || !p.iter().all(|x| x.is_finite()))
+                .any(|p| !p.iter().all(|x| x.is_finite()) || p[2] <= NEAR_MM)
             {
                 continue;
             }
