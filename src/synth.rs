@@ -7,7 +7,7 @@
 //! distances in `distance_mm` (raised per object so its crop fits the image) and image positions
 //! that keep the object inside the frame; random colours / procedural textures, a random light,
 //! a random background, 0…`max_occluders` random boxes between the camera and an object, Gaussian
-//! depth and colour noise. Occluders appear in depth and colour but have no annotation. Every
+//! depth and uniform colour noise. Occluders appear in depth and colour but have no annotation. Every
 //! image draws from its own random stream (seed, image index), so the output is byte-identical
 //! for a seed whatever the thread count. Layout: `DIR/<scene:06d>/` BOP scenes (see
 //! [`crate::bop::scene`]), `DIR/camera.json` (BOP's camera file) and `DIR/synth_info.json`
@@ -118,8 +118,9 @@ impl SynthOptions {
         if !(self.depth_scale.is_finite() && self.depth_scale > 0.0) {
             return bad(format!("depth scale {} is not positive", self.depth_scale));
         }
-        if !(self.depth_noise_sigma_mm >= 0.0 && self.rgb_noise_sigma >= 0.0) {
-            return bad("noise levels must be ≥ 0".into());
+        let noise_ok = |x: f64| x.is_finite() && x >= 0.0;
+        if !(noise_ok(self.depth_noise_sigma_mm) && noise_ok(self.rgb_noise_sigma)) {
+            return bad("noise levels must be finite and ≥ 0".into());
         }
         if self.max_objects == 0 || self.images_per_scene == 0 {
             return bad("max objects and images per scene must be ≥ 1".into());

@@ -211,7 +211,7 @@ pub struct RenderOptions {
     pub background: Background,
     /// Standard deviation of Gaussian depth noise on surface pixels (mm); 0 = exact depth.
     pub depth_noise_sigma_mm: f64,
-    /// Standard deviation of Gaussian per-channel colour noise (0–255 scale); 0 = none.
+    /// Standard deviation of uniform per-channel colour noise (0–255 scale); 0 = none.
     pub rgb_noise_sigma: f64,
     /// Seed of the depth and colour noise.
     pub seed: u64,
@@ -369,9 +369,12 @@ pub fn render(
                     depth_row[u] = z_out as f32;
                     albedo.map(|x| (x as f64 * shade).round().clamp(0.0, 255.0) as u8)
                 };
-                rgb_row[u] = if opts.rgb_noise_sigma > 0.0 {
+                rgb_row[u] = if opts.rgb_noise_sigma > 0.0 && opts.rgb_noise_sigma.is_finite() {
+                    // Uniform with the requested σ: one draw per channel, where a Gaussian
+                    // per channel of every pixel was most of the frame's time.
+                    let half = (opts.rgb_noise_sigma * 3f64.sqrt()) as f32;
                     colour.map(|x| {
-                        (x as f64 + opts.rgb_noise_sigma * normal.next())
+                        (x as f32 + normal.rng.random_range(-half..=half))
                             .round()
                             .clamp(0.0, 255.0) as u8
                     })
@@ -399,8 +402,7 @@ pub fn silhouette(object: &RenderObject<'_>, camera: &Camera) -> Result<Vec<bool
     Ok(zb.object.iter().map(|&o| o == 0).collect())
 }
 
-/// Standard normal samples (Box–Muller, both outputs of each pair used: the noise is most of
-/// the shading pass's cost).
+/// Standard normal samples for the depth noise (Box–Muller, both outputs of each pair used).
 struct Normal {
     rng: Pcg64,
     spare: Option<f64>,
