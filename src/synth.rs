@@ -6,10 +6,10 @@
 //! Each image holds 1…`max_objects` of the requested objects at uniformly random rotations,
 //! distances in `distance_mm` (raised per object so its crop fits the image) and image positions
 //! that keep the object inside the frame; random colours / procedural textures, a random light,
-//! a random background, 0…`max_occluders` random boxes between the camera and an object, Gaussian
-//! depth and uniform colour noise. Occluders appear in depth and colour but have no annotation. Every
-//! image draws from its own random stream (seed, image index), so the output is byte-identical
-//! for a seed whatever the thread count. Layout: `DIR/<scene:06d>/` BOP scenes (see
+//! a random background, 0…`max_occluders` random boxes between the camera and an object,
+//! Gaussian depth and uniform colour noise. Occluders appear in depth and colour but have no
+//! annotation. Every image draws from its own random stream (seed, image index), so the output
+//! is byte-identical for a seed whatever the thread count. Layout: `DIR/<scene:06d>/` BOP scenes (see
 //! [`crate::bop::scene`]), `DIR/camera.json` (BOP's camera file) and `DIR/synth_info.json`
 //! (options and the model file of every object id).
 
