@@ -110,7 +110,7 @@ pub fn predict(
 }
 
 fn to_vec(t: Tensor<4>) -> Vec<f32> {
-    t.into_data().into_vec::<f32>().unwrap_or_default()
+    t.into_data().try_into_vec::<f32>().unwrap_or_default()
 }
 
 /// Area under the accuracy–threshold curve from 0 to `max_m`, as a percentage, computed exactly

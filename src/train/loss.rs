@@ -59,7 +59,7 @@ impl LossTargets {
         model_points: &[[f32; 3]],
         device: &Device,
     ) -> LossTargets {
-        let mut flat = Vec::new();
+        let mut flat: Vec<f32> = Vec::new();
         let mut ranges = Vec::new();
         for group in gp_groups.iter().filter(|g| !g.is_empty()) {
             ranges.push((flat.len() / 3, group.len()));

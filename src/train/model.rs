@@ -70,7 +70,7 @@ impl XyzNetConfig {
             ],
             up: Interpolate2dConfig::new()
                 .with_output_size(Some([self.output_side(), self.output_side()]))
-                .with_mode(InterpolateMode::Bilinear)
+                .with_mode(InterpolateMode::Linear)
                 .with_align_corners(false)
                 .init(),
             embedding: conv(cat, c1024, 1, 1, true, device),

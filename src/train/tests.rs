@@ -64,7 +64,7 @@ fn distances_of(kind: LossKind, object: &ObjectModel, gt: &Isometry3<f64>, preds
         Tensor::from_data(TensorData::new(r_gt, [1, 3, 3]), &device),
         Tensor::from_data(TensorData::new(t_gt, [1, 3]), &device),
     );
-    d.into_data().into_vec::<f32>().expect("f32 data")
+    d.into_data().try_into_vec::<f32>().expect("f32 data")
 }
 
 /// The ground truth composed with a model-frame symmetry x ↦ R_S (x − c) + c.
@@ -139,7 +139,7 @@ fn quaternion_to_matrix_matches_nalgebra() {
         // Unnormalised input: the conversion normalises.
         let raw = [q.w * 2.5, q.i * 2.5, q.j * 2.5, q.k * 2.5].map(|x| x as f32);
         let m = quaternion_to_matrix(Tensor::from_data(TensorData::new(raw.to_vec(), [1, 1, 4]), &device));
-        let m = m.into_data().into_vec::<f32>().expect("f32");
+        let m = m.into_data().try_into_vec::<f32>().expect("f32");
         let want = q.to_rotation_matrix();
         for i in 0..9 {
             assert_relative_eq!(m[i] as f64, want[(i / 3, i % 3)], epsilon = 1e-5);
@@ -199,7 +199,7 @@ fn amgpd_gradients_match_finite_differences() {
         );
         let grads = d.sum().backward();
         let g = p.grad(&grads).expect("gradient of the parameters");
-        let g = g.into_data().into_vec::<f32>().expect("f32");
+        let g = g.into_data().try_into_vec::<f32>().expect("f32");
 
         let plain = Device::flex();
         let eps = 1e-3f32;
