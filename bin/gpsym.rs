@@ -84,7 +84,21 @@ struct ValidateArgs {
     #[arg(long)]
     png: Option<PathBuf>,
     #[command(flatten)]
+    viz: VizArgs,
+    #[command(flatten)]
     analysis: AnalysisArgs,
+}
+
+#[derive(Args)]
+struct VizArgs {
+    /// Write a rerun recording of every object to this .rrd file (open it with `rerun FILE`,
+    /// rerun-sdk 0.36.3). Needs a build with `--features rerun`.
+    #[arg(long, value_name = "FILE")]
+    rrd: Option<PathBuf>,
+    /// Stream the recording to a running rerun viewer (host:port or a rerun+http:// URL; default
+    /// rerun+http://127.0.0.1:9876/proxy). Needs a build with `--features rerun`.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "")]
+    connect: Option<String>,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -142,6 +156,8 @@ struct AnalyzeArgs {
     #[arg(long)]
     compare: Option<PathBuf>,
     #[command(flatten)]
+    viz: VizArgs,
+    #[command(flatten)]
     analysis: AnalysisArgs,
 }
 
@@ -169,6 +185,8 @@ fn main() -> ExitCode {
 
 fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
     use gpsym::validate::{sweeps, validate_object, LossKind, ValidationOptions};
+    #[allow(unused_mut)]
+    let mut viz = open_viz(&a.viz)?;
     let files = collect_inputs(&a.paths)?;
     let json_stdout = a.json.as_deref() == Some(Path::new("-"));
     let analysed = analyze_all(&files, &a.analysis, json_stdout)?;
@@ -188,19 +206,17 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
     for an in &analysed {
         let v = validate_object(an, loss, &opts)
             .with_context(|| format!("validating {}", an.report.source))?;
+        let name = object_name(&an.report.source);
+        let curves = if a.png.is_some() || a.viz.wanted() {
+            sweeps(an, 720, opts.model_points)
+        } else {
+            Vec::new()
+        };
+        #[cfg(feature = "rerun")]
+        for r in &mut viz {
+            r.log(&gpsym::viz::VizInput::from_analysed(&name, an).with_validation(&v, &curves))?;
+        }
         if let Some(png) = &a.png {
-            let stem = Path::new(&an.report.source).with_extension("");
-            let name = stem
-                .iter()
-                .rev()
-                .take(2)
-                .map(|s| s.to_string_lossy().into_owned())
-                .collect::<Vec<_>>();
-            let name = if name.first().is_some_and(|n| n == "textured") {
-                name.get(1).cloned().unwrap_or_default()
-            } else {
-                name.first().cloned().unwrap_or_default()
-            };
             let (main, sweep) = if analysed.len() == 1 {
                 (
                     png.clone(),
@@ -227,7 +243,6 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
                 &v.report,
                 &an.symmetry.set,
             )?;
-            let curves = sweeps(an, 720, opts.model_points);
             gpsym::plot::plot_sweep_labeled(
                 &sweep,
                 &curves,
@@ -247,6 +262,7 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
         pb.inc(1);
     }
     pb.finish_and_clear();
+    finish_viz(viz)?;
     if let Some(j) = &a.json {
         write_json(j, &reports)?;
     }
@@ -345,6 +361,63 @@ fn run_assets(out: &Path) -> Result<ExitCode> {
         println!("{} (expected category {category})", path.display());
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The short name of an object: its file stem, or the folder above for YCB-V's
+/// `<object>/textured.obj`.
+fn object_name(source: &str) -> String {
+    let stem = Path::new(source).with_extension("");
+    let parts = stem
+        .iter()
+        .rev()
+        .take(2)
+        .map(|s| s.to_string_lossy().into_owned())
+        .collect::<Vec<_>>();
+    if parts.first().is_some_and(|n| n == "textured") {
+        parts.get(1).cloned().unwrap_or_default()
+    } else {
+        parts.first().cloned().unwrap_or_default()
+    }
+}
+
+impl VizArgs {
+    fn wanted(&self) -> bool {
+        self.rrd.is_some() || self.connect.is_some()
+    }
+}
+
+/// The rerun recordings asked for (`--rrd`, `--connect`), opened before any work is done.
+#[cfg(feature = "rerun")]
+fn open_viz(v: &VizArgs) -> Result<Vec<gpsym::viz::Recorder>> {
+    let mut out = Vec::new();
+    if let Some(p) = &v.rrd {
+        out.push(gpsym::viz::Recorder::save(p)?);
+    }
+    if let Some(addr) = &v.connect {
+        out.push(gpsym::viz::Recorder::connect(Some(addr.as_str()))?);
+    }
+    Ok(out)
+}
+
+#[cfg(feature = "rerun")]
+fn finish_viz(recorders: Vec<gpsym::viz::Recorder>) -> Result<()> {
+    for r in recorders {
+        r.finish()?;
+    }
+    Ok(())
+}
+
+#[cfg(not(feature = "rerun"))]
+fn open_viz(v: &VizArgs) -> Result<()> {
+    if v.wanted() {
+        bail!("--rrd / --connect: gpsym was built without the `rerun` feature (rebuild with `cargo build --release --features rerun`)");
+    }
+    Ok(())
+}
+
+#[cfg(not(feature = "rerun"))]
+fn finish_viz(_: ()) -> Result<()> {
+    Ok(())
 }
 
 fn collect_inputs(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
@@ -446,9 +519,19 @@ fn fmt_vec(v: &[f64; 3]) -> String {
 }
 
 fn run_analyze(a: AnalyzeArgs) -> Result<ExitCode> {
+    #[allow(unused_mut)]
+    let mut viz = open_viz(&a.viz)?;
     let files = collect_inputs(&a.paths)?;
     let json_stdout = a.json.as_deref() == Some(Path::new("-"));
     let results = analyze_all(&files, &a.analysis, json_stdout)?;
+    #[cfg(feature = "rerun")]
+    for r in &mut viz {
+        for an in &results {
+            let name = object_name(&an.report.source);
+            r.log(&gpsym::viz::VizInput::from_analysed(&name, an))?;
+        }
+    }
+    finish_viz(viz)?;
     if let Some(j) = &a.json {
         let reports: Vec<&gpsym::report::AnalyzeReport> =
             results.iter().map(|r| &r.report).collect();

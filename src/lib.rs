@@ -15,6 +15,8 @@
 //! - [`landscape`]: a distance over SO(3), greedy descent, minima and their classification.
 //! - [`bop`]: BOP `models_info.json` symmetries.
 //! - [`report`]: the JSON report of `gpsym analyze`.
+//! - `viz` (feature `rerun`): rerun recordings (`.rrd` or a live viewer) of analyses and
+//!   validations, with a blueprint.
 #![warn(missing_docs)]
 
 pub mod bop;
@@ -29,5 +31,7 @@ pub mod so3;
 pub mod symmetry;
 pub mod util;
 pub mod validate;
+#[cfg(feature = "rerun")]
+pub mod viz;
 
 pub use error::{Error, Result};
