@@ -185,7 +185,7 @@ fn main() -> ExitCode {
 
 fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
     use gpsym::validate::{sweeps, validate_object, LossKind, ValidationOptions};
-    #[allow(unused_mut)]
+    #[allow(unused_mut, clippy::let_unit_value)]
     let mut viz = open_viz(&a.viz)?;
     let files = collect_inputs(&a.paths)?;
     let json_stdout = a.json.as_deref() == Some(Path::new("-"));
@@ -519,7 +519,7 @@ fn fmt_vec(v: &[f64; 3]) -> String {
 }
 
 fn run_analyze(a: AnalyzeArgs) -> Result<ExitCode> {
-    #[allow(unused_mut)]
+    #[allow(unused_mut, clippy::let_unit_value)]
     let mut viz = open_viz(&a.viz)?;
     let files = collect_inputs(&a.paths)?;
     let json_stdout = a.json.as_deref() == Some(Path::new("-"));

@@ -504,7 +504,11 @@ pub fn log_object(rec: &RecordingStream, root: &str, input: &VizInput) -> Result
         .iter()
         .map(|&i| {
             let v = land.values.get(i).copied().unwrap_or(f64::NAN);
-            let t = if v.is_finite() { (v - lo) / span } else { f64::NAN };
+            let t = if v.is_finite() {
+                (v - lo) / span
+            } else {
+                f64::NAN
+            };
             let p = crate::plot::viridis(t);
             Color::from_rgb(p.0, p.1, p.2)
         })
@@ -521,13 +525,11 @@ pub fn log_object(rec: &RecordingStream, root: &str, input: &VizInput) -> Result
     log_static(
         "landscape/minima",
         &Points3D::new(drawn.iter().map(|d| d.0))
-            .with_colors(drawn.iter().map(|d| {
-                rgb(if d.1 {
-                    CORRECT_COLOR
-                } else {
-                    INCORRECT_COLOR
-                })
-            }))
+            .with_colors(
+                drawn
+                    .iter()
+                    .map(|d| rgb(if d.1 { CORRECT_COLOR } else { INCORRECT_COLOR })),
+            )
             .with_radii([Radius::new_ui_points(6.0)])
             .with_labels(drawn.iter().map(|d| d.2.as_str())),
     )?;
@@ -545,13 +547,11 @@ pub fn log_object(rec: &RecordingStream, root: &str, input: &VizInput) -> Result
         log_static(
             "landscape/minima_circles",
             &LineStrips3D::new(circles.iter().map(|c| c.0.clone()))
-                .with_colors(circles.iter().map(|c| {
-                    rgb(if c.1 {
-                        CORRECT_COLOR
-                    } else {
-                        INCORRECT_COLOR
-                    })
-                }))
+                .with_colors(
+                    circles
+                        .iter()
+                        .map(|c| rgb(if c.1 { CORRECT_COLOR } else { INCORRECT_COLOR })),
+                )
                 .with_radii([Radius::new_ui_points(3.0)]),
         )?;
     }
@@ -568,14 +568,18 @@ pub fn log_object(rec: &RecordingStream, root: &str, input: &VizInput) -> Result
     if !missed.is_empty() {
         log_static(
             "landscape/missed",
-            &Points3D::new(missed.iter().map(|m| m.rotation_vector_rad.map(|x| x as f32)))
-                .with_colors([rgb([255, 140, 0])])
-                .with_radii([Radius::new_ui_points(6.0)])
-                .with_labels(
-                    missed
-                        .iter()
-                        .map(|m| format!("missed {} {:.1}°", kind_name(m.kind), m.angle_deg)),
-                ),
+            &Points3D::new(
+                missed
+                    .iter()
+                    .map(|m| m.rotation_vector_rad.map(|x| x as f32)),
+            )
+            .with_colors([rgb([255, 140, 0])])
+            .with_radii([Radius::new_ui_points(6.0)])
+            .with_labels(
+                missed
+                    .iter()
+                    .map(|m| format!("missed {} {:.1}°", kind_name(m.kind), m.angle_deg)),
+            ),
         )?;
     }
     log_static(
@@ -624,7 +628,8 @@ fn object_layout(root: &str, name: &str, validated: bool) -> ContainerLike {
     let object = Spatial3DView::new(format!("{name}: object + GP"))
         .with_origin(format!("{root}/object"))
         .into();
-    let report = TextDocumentView::new(format!("{name}: report")).with_origin(format!("{root}/report"));
+    let report =
+        TextDocumentView::new(format!("{name}: report")).with_origin(format!("{root}/report"));
     if !validated {
         return Horizontal::new([object, report.into()])
             .with_column_shares([2.0, 1.0])
@@ -748,8 +753,7 @@ impl Recorder {
     pub fn save(path: &Path) -> Result<Recorder> {
         let tmp = temp_path(path);
         if let Some(dir) = tmp.parent() {
-            std::fs::create_dir_all(dir)
-                .map_err(|e| rr_err(path, "create the directory", e))?;
+            std::fs::create_dir_all(dir).map_err(|e| rr_err(path, "create the directory", e))?;
         }
         let rec = RecordingStreamBuilder::new(APP_ID)
             .save(&tmp)
@@ -804,7 +808,9 @@ impl Recorder {
             },
             other => other,
         })?;
-        let shown = root.trim_start_matches(OBJECTS_ROOT).trim_start_matches('/');
+        let shown = root
+            .trim_start_matches(OBJECTS_ROOT)
+            .trim_start_matches('/');
         self.objects
             .push((root.clone(), shown.to_string(), input.validation.is_some()));
         Ok(root)
@@ -828,16 +834,17 @@ impl Recorder {
                 .rec
                 .flush_blocking()
                 .map_err(|e| rr_err(&target, "flush", e)),
-            Target::Grpc { .. } => self
-                .rec
-                .flush_with_timeout(CONNECT_FLUSH_TIMEOUT)
-                .map_err(|e| {
-                    rr_err(
-                        &target,
-                        "flush (is a viewer running? start one with `rerun`)",
-                        e,
-                    )
-                }),
+            Target::Grpc { .. } => {
+                self.rec
+                    .flush_with_timeout(CONNECT_FLUSH_TIMEOUT)
+                    .map_err(|e| {
+                        rr_err(
+                            &target,
+                            "flush (is a viewer running? start one with `rerun`)",
+                            e,
+                        )
+                    })
+            }
             Target::File { path, tmp } => {
                 let result = (|| {
                     self.rec

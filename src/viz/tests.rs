@@ -7,7 +7,7 @@ use rerun::components::{Color, Position3D, Text};
 use rerun::external::re_sdk_types::blueprint::archetypes::ViewBlueprint;
 use rerun::external::re_sdk_types::blueprint::components::{ViewClass, ViewOrigin};
 use rerun::log::{Chunk, LogMsg};
-use rerun::{Archetype, ComponentIdentifier, StoreKind};
+use rerun::{ComponentIdentifier, StoreKind};
 
 use super::*;
 use crate::report::{analyze_mesh, ReportOptions};
@@ -42,7 +42,8 @@ impl Fixture {
     }
 
     fn input<'a>(&'a self, name: &'a str) -> VizInput<'a> {
-        VizInput::from_analysed(name, &self.analysed).with_validation(&self.validation, &self.sweeps)
+        VizInput::from_analysed(name, &self.analysed)
+            .with_validation(&self.validation, &self.sweeps)
     }
 }
 
@@ -87,7 +88,10 @@ fn record(inputs: &[VizInput]) -> (Logged, Vec<String>) {
 }
 
 fn path_of(c: &Chunk) -> String {
-    c.entity_path().to_string().trim_start_matches('/').to_string()
+    c.entity_path()
+        .to_string()
+        .trim_start_matches('/')
+        .to_string()
 }
 
 fn entity_paths(chunks: &[Chunk]) -> BTreeSet<String> {
@@ -124,7 +128,10 @@ fn label_id() -> ComponentIdentifier {
 #[test]
 fn logs_object_subtree_with_every_layer() {
     let f = Fixture::pyramid();
-    assert!(!f.analysed.symmetry.axes.is_empty(), "pyramid has a C4 axis");
+    assert!(
+        !f.analysed.symmetry.axes.is_empty(),
+        "pyramid has a C4 axis"
+    );
     assert!(f.analysed.report.gp.groups.len() >= 2);
     let (logged, roots) = record(&[f.input("square pyramid")]);
     assert_eq!(roots, ["objects/square_pyramid"]);
@@ -149,7 +156,9 @@ fn logs_object_subtree_with_every_layer() {
         .collect();
     assert_eq!(sweeps.len(), f.sweeps.len(), "{sweeps:?}");
     assert!(
-        paths.iter().all(|p| p.starts_with("objects/square_pyramid/")),
+        paths
+            .iter()
+            .all(|p| p.starts_with("objects/square_pyramid/")),
         "stray entity in {paths:?}"
     );
 }
@@ -164,15 +173,26 @@ fn landscape_points_are_every_sample_in_the_ball_with_viridis_colours() {
         .iter()
         .map(|p| (p.x() * p.x() + p.y() * p.y() + p.z() * p.z()).sqrt())
         .fold(0.0f32, f32::max);
-    assert!(max_norm <= std::f32::consts::PI + 1e-4, "|v| = {max_norm} > π");
+    assert!(
+        max_norm <= std::f32::consts::PI + 1e-4,
+        "|v| = {max_norm} > π"
+    );
     let colors: Vec<Color> = values(&logged.data, "objects/p/landscape/samples", color_id());
     assert_eq!(colors.len(), SAMPLES);
     // The smallest value gets viridis(0), the largest viridis(1).
     let land = &f.validation.landscape;
     let (imin, imax) = (0..land.len()).fold((0, 0), |(a, b), i| {
         (
-            if land.values[i] < land.values[a] { i } else { a },
-            if land.values[i] > land.values[b] { i } else { b },
+            if land.values[i] < land.values[a] {
+                i
+            } else {
+                a
+            },
+            if land.values[i] > land.values[b] {
+                i
+            } else {
+                b
+            },
         )
     });
     let v0 = crate::plot::viridis(0.0);
@@ -203,8 +223,13 @@ fn minima_are_green_when_correct_and_red_when_not() {
     let labels: Vec<Text> = values(&logged.data, "objects/p/landscape/minima", label_id());
     assert_eq!(colors.len(), expected_points);
     assert_eq!(labels.len(), expected_points);
-    assert!(colors.iter().all(|c| *c == rgb(CORRECT_COLOR)), "{colors:?}");
-    assert!(labels.iter().all(|l| l.as_str().starts_with("correct point")));
+    assert!(
+        colors.iter().all(|c| *c == rgb(CORRECT_COLOR)),
+        "{colors:?}"
+    );
+    assert!(labels
+        .iter()
+        .all(|l| l.as_str().starts_with("correct point")));
 
     // The same report with its deepest minimum declared incorrect: exactly its points turn red.
     let mut forged = report.clone();
@@ -218,7 +243,10 @@ fn minima_are_green_when_correct_and_red_when_not() {
     let (logged, _) = record(&[input]);
     let colors: Vec<Color> = values(&logged.data, "objects/p/landscape/minima", color_id());
     let labels: Vec<Text> = values(&logged.data, "objects/p/landscape/minima", label_id());
-    let red = colors.iter().filter(|c| **c == rgb(INCORRECT_COLOR)).count();
+    let red = colors
+        .iter()
+        .filter(|c| **c == rgb(INCORRECT_COLOR))
+        .count();
     let green = colors.iter().filter(|c| **c == rgb(CORRECT_COLOR)).count();
     assert_eq!(red, red_expected);
     assert_eq!(green, expected_points - red_expected);
@@ -234,7 +262,10 @@ fn minima_are_green_when_correct_and_red_when_not() {
 
 #[test]
 fn continuous_symmetry_minima_are_drawn_as_circles() {
-    let f = Fixture::new(crate::mesh::shapes::pyramid(96, 50.0, 100.0), LossKind::Amgpd);
+    let f = Fixture::new(
+        crate::mesh::shapes::pyramid(96, 50.0, 100.0),
+        LossKind::Amgpd,
+    );
     assert!(
         f.validation
             .report
@@ -245,13 +276,19 @@ fn continuous_symmetry_minima_are_drawn_as_circles() {
     );
     let (logged, _) = record(&[f.input("cone")]);
     let paths = entity_paths(&logged.data);
-    assert!(paths.contains("objects/cone/landscape/minima_circles"), "{paths:?}");
+    assert!(
+        paths.contains("objects/cone/landscape/minima_circles"),
+        "{paths:?}"
+    );
     let labels: Vec<Text> = values(
         &logged.data,
         "objects/cone/object/axes",
         Arrows3D::descriptor_labels().component,
     );
-    assert!(labels.iter().any(|l| l.as_str().starts_with("C∞")), "{labels:?}");
+    assert!(
+        labels.iter().any(|l| l.as_str().starts_with("C∞")),
+        "{labels:?}"
+    );
 }
 
 #[test]
@@ -314,16 +351,29 @@ fn sweeps_are_scalars_on_the_angle_timeline() {
 #[test]
 fn blueprint_has_one_tab_per_object_with_its_views() {
     let a = Fixture::pyramid();
-    let b = Fixture::new(crate::mesh::shapes::cuboid(25.0, 25.0, 25.0, 4), LossKind::Amgpd);
+    let b = Fixture::new(
+        crate::mesh::shapes::cuboid(25.0, 25.0, 25.0, 4),
+        LossKind::Amgpd,
+    );
     let (logged, roots) = record(&[a.input("obj"), b.input("obj")]);
-    assert_eq!(roots, ["objects/obj", "objects/obj_2"], "repeated names get a suffix");
+    assert_eq!(
+        roots,
+        ["objects/obj", "objects/obj_2"],
+        "repeated names get a suffix"
+    );
     assert!(logged.activated, "blueprint activation sent");
     let mut views = BTreeSet::new();
     for c in &logged.blueprint {
-        let classes: Vec<ViewClass> =
-            values(std::slice::from_ref(c), &path_of(c), ViewBlueprint::descriptor_class_identifier().component);
-        let origins: Vec<ViewOrigin> =
-            values(std::slice::from_ref(c), &path_of(c), ViewBlueprint::descriptor_space_origin().component);
+        let classes: Vec<ViewClass> = values(
+            std::slice::from_ref(c),
+            &path_of(c),
+            ViewBlueprint::descriptor_class_identifier().component,
+        );
+        let origins: Vec<ViewOrigin> = values(
+            std::slice::from_ref(c),
+            &path_of(c),
+            ViewBlueprint::descriptor_space_origin().component,
+        );
         for (cl, o) in classes.iter().zip(&origins) {
             views.insert((cl.0.as_str().to_string(), o.0.as_str().to_string()));
         }
@@ -348,7 +398,9 @@ fn analysis_only_objects_get_no_landscape() {
     let (logged, _) = record(&[VizInput::from_analysed("p", &f.analysed)]);
     let paths = entity_paths(&logged.data);
     assert!(paths.contains("objects/p/object/mesh"));
-    assert!(!paths.iter().any(|p| p.contains("landscape") || p.contains("sweeps")));
+    assert!(!paths
+        .iter()
+        .any(|p| p.contains("landscape") || p.contains("sweeps")));
 }
 
 #[test]
@@ -364,7 +416,11 @@ fn saves_rrd_atomically_creating_the_directory() {
         .expect("read dir")
         .map(|e| e.expect("entry").file_name())
         .collect();
-    assert_eq!(left, [std::ffi::OsString::from("out.rrd")], "temporary file left");
+    assert_eq!(
+        left,
+        [std::ffi::OsString::from("out.rrd")],
+        "temporary file left"
+    );
 }
 
 #[test]
@@ -398,7 +454,10 @@ fn names_and_urls() {
     assert_eq!(entity_name("  ///  "), "object");
     assert_eq!(object_root("obj_000001"), "objects/obj_000001");
     assert_eq!(connect_url(None), rerun::DEFAULT_CONNECT_URL);
-    assert_eq!(connect_url(Some("rerun+http://h:1/proxy")), "rerun+http://h:1/proxy");
+    assert_eq!(
+        connect_url(Some("rerun+http://h:1/proxy")),
+        "rerun+http://h:1/proxy"
+    );
 }
 
 #[test]
