@@ -158,6 +158,7 @@ fn logs_object_subtree_with_every_layer() {
     assert!(
         paths
             .iter()
+            .filter(|p| !p.starts_with("__")) // rerun's own, e.g. __properties
             .all(|p| p.starts_with("objects/square_pyramid/")),
         "stray entity in {paths:?}"
     );
