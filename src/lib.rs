@@ -19,6 +19,8 @@
 //! - [`data`]: ES6D training crops from BOP scenes, and their augmentation.
 //! - [`synth`]: the synthetic BOP dataset generator of `gpsym synth`.
 //! - `train` (feature `train`, GPUs with `wgpu`): the XYZNet trainer, its losses and evaluation.
+//! - `viz` (feature `rerun`): rerun recordings (`.rrd` or a live viewer) of analyses and
+//!   validations, with a blueprint.
 #![warn(missing_docs)]
 
 pub mod bop;
@@ -38,5 +40,7 @@ pub mod synth;
 pub mod train;
 pub mod util;
 pub mod validate;
+#[cfg(feature = "rerun")]
+pub mod viz;
 
 pub use error::{Error, Result};
