@@ -1,0 +1,102 @@
+//! The wgpu backend runs the same training code as the CPU backend (feature `wgpu`). On a
+//! machine without a GPU this runs on Mesa's lavapipe (software Vulkan), which `.ci/run`
+//! installs, or on Mesa's software OpenGL.
+#![cfg(feature = "wgpu")]
+
+use burn::module::Module;
+use burn::optim::{AdamConfig, GradientsParams};
+use burn::prelude::*;
+use gpsym::gp::GpMetric;
+use gpsym::train::{
+    confidence_weighted, gather_prediction, pose_distance, Batch, BackendKind, LossKind,
+    LossTargets, Sample, XyzNetConfig,
+};
+
+fn sample(resolution: usize, seed: u32) -> Sample {
+    let r = resolution;
+    let mut input = vec![0.0f32; 6 * r * r];
+    let mut mask = vec![0.0f32; r * r];
+    for v in 0..r {
+        for u in 0..r {
+            let (x, y) = (u as f32 / r as f32 - 0.5, v as f32 / r as f32 - 0.5);
+            if x * x + y * y < 0.16 {
+                let i = v * r + u;
+                mask[i] = 1.0;
+                input[i] = x;
+                input[r * r + i] = y;
+                input[2 * r * r + i] = 0.1 * (x * 5.0 + seed as f32).cos();
+                for c in 3..6 {
+                    input[c * r * r + i] = ((u * (c + 1) + v) % 5) as f32 / 5.0 - 0.4;
+                }
+            }
+        }
+    }
+    let angle = 0.3 * seed as f32;
+    Sample {
+        obj_id: 1,
+        input,
+        mask,
+        resolution: r,
+        r_m2c: *nalgebra::Rotation3::from_axis_angle(&nalgebra::Vector3::z_axis(), angle).matrix(),
+        t_norm: nalgebra::Vector3::new(0.0, 0.0, 0.05),
+        r_n_m: 0.1,
+        centre_m: nalgebra::Vector3::new(0.0, 0.0, 0.7),
+        scene_id: 0,
+        im_id: seed,
+        gt_index: 0,
+        window: [0, 0, r],
+    }
+}
+
+fn targets(device: &Device) -> LossTargets {
+    let gp = vec![
+        vec![[0.0f32, 0.0, 0.0]],
+        vec![[0.5, 0.0, 0.0], [-0.5, 0.0, 0.0]],
+        vec![[0.0, 0.0, 0.4]],
+    ];
+    LossTargets::from_object(&gp, GpMetric::Mgpd, &[[0.1, 0.2, 0.3]], device)
+}
+
+/// Loss of one forward pass and three Adam steps on `device`, starting from `net`.
+fn run(net: gpsym::train::XyzNet, device: &Device) -> (f32, Vec<f32>) {
+    let device = device.clone().autodiff();
+    let mut net = net.to_device(&device).train();
+    let samples: Vec<Sample> = (0..4).map(|i| sample(32, i)).collect();
+    let refs: Vec<&Sample> = samples.iter().collect();
+    let batch = Batch::new(&refs, |_| 0, 16, &device);
+    let t = targets(&device);
+    let mut optim = AdamConfig::new().init();
+    let mut losses = Vec::new();
+    let mut first_conf = 0.0;
+    for step in 0..4 {
+        let out = net.forward(batch.input.clone());
+        if step == 0 {
+            first_conf = out.confidence.clone().mean().into_scalar::<f32>();
+        }
+        let pred = gather_prediction(&out, &batch);
+        let d = pose_distance(LossKind::Amgpd, &t, &pred, batch.r_gt.clone(), batch.t_gt.clone());
+        let loss = confidence_weighted(d, pred.confidence, batch.weights.clone(), 0.01).mean();
+        losses.push(loss.clone().into_scalar::<f32>());
+        let grads = GradientsParams::from_grads(loss.backward(), &net);
+        net = optim.step(1e-3, net, grads);
+    }
+    (first_conf, losses)
+}
+
+#[test]
+fn wgpu_trains_like_the_cpu_backend() {
+    std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
+    let cpu = BackendKind::Cpu.device().expect("cpu device");
+    let gpu = BackendKind::Wgpu.device().expect("wgpu device");
+    cpu.seed(3);
+    let net = XyzNetConfig::new(1).with_width_mult(0.0625).with_resolution(32).init(&cpu);
+    let (conf_cpu, loss_cpu) = run(net.clone(), &cpu);
+    let (conf_gpu, loss_gpu) = run(net, &gpu);
+    // Same weights, same data: the same forward pass and the same first steps.
+    assert!((conf_cpu - conf_gpu).abs() < 1e-3, "{conf_cpu} vs {conf_gpu}");
+    for (a, b) in loss_cpu.iter().zip(&loss_gpu) {
+        assert!(a.is_finite() && b.is_finite());
+        assert!((a - b).abs() <= 1e-2 * a.abs().max(1e-3), "cpu {loss_cpu:?} vs wgpu {loss_gpu:?}");
+    }
+    assert!(loss_gpu[3] < loss_gpu[0], "wgpu losses {loss_gpu:?}");
+}
