@@ -7,8 +7,8 @@ use burn::module::Module;
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::prelude::*;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use gpsym::train::{gather_prediction, Batch, LossKind, LossTargets, Sample, XyzNetConfig};
 use gpsym::gp::GpMetric;
+use gpsym::train::{gather_prediction, Batch, LossKind, LossTargets, Sample, XyzNetConfig};
 
 fn forward_full_size(c: &mut Criterion) {
     let device = Device::flex();
@@ -16,7 +16,11 @@ fn forward_full_size(c: &mut Criterion) {
     let mut group = c.benchmark_group("xyznet_forward_full_size_128");
     group.sample_size(10);
     for batch in [1usize, 16] {
-        let input = Tensor::<4>::random([batch, 6, 128, 128], burn::tensor::Distribution::Default, &device);
+        let input = Tensor::<4>::random(
+            [batch, 6, 128, 128],
+            burn::tensor::Distribution::Default,
+            &device,
+        );
         group.throughput(Throughput::Elements(batch as u64));
         group.bench_with_input(BenchmarkId::from_parameter(batch), &batch, |b, _| {
             b.iter(|| {
@@ -78,9 +82,19 @@ fn train_step_cpu_sized(c: &mut Criterion) {
         vec![[0.5, 0.0, 0.0], [-0.5, 0.0, 0.0]],
         vec![[0.0, 0.0, 0.4]],
     ];
-    let pts: Vec<[f32; 3]> = (0..64).map(|i| [(i as f32 * 0.1).sin() * 0.5, (i as f32 * 0.2).cos() * 0.5, 0.0]).collect();
+    let pts: Vec<[f32; 3]> = (0..64)
+        .map(|i| {
+            [
+                (i as f32 * 0.1).sin() * 0.5,
+                (i as f32 * 0.2).cos() * 0.5,
+                0.0,
+            ]
+        })
+        .collect();
     let targets = LossTargets::from_object(&gp, GpMetric::Agpd, &pts, &device);
-    let samples: Vec<Sample> = (0..batch_size as u32).map(|i| synthetic_sample(resolution, i)).collect();
+    let samples: Vec<Sample> = (0..batch_size as u32)
+        .map(|i| synthetic_sample(resolution, i))
+        .collect();
     let refs: Vec<&Sample> = samples.iter().collect();
     let batch = Batch::new(&refs, |_| 0, 64, &device);
     let mut group = c.benchmark_group("xyznet_train_step_w0.25_64px");
@@ -97,7 +111,9 @@ fn train_step_cpu_sized(c: &mut Criterion) {
                 batch.r_gt.clone(),
                 batch.t_gt.clone(),
             );
-            let loss = gpsym::train::confidence_weighted(d, pred.confidence, batch.weights.clone(), 0.01).mean();
+            let loss =
+                gpsym::train::confidence_weighted(d, pred.confidence, batch.weights.clone(), 0.01)
+                    .mean();
             let grads = GradientsParams::from_grads(loss.backward(), &net);
             net = optim.step(1e-3, net.clone(), grads);
         })

@@ -155,8 +155,8 @@ mod imp {
     use super::*;
     use anyhow::{anyhow, bail, Context};
     use gpsym::train::{
-        evaluate, predict as run_predict, train as run_train, BackendKind, LossKind, ObjectSet,
-        RunDir, TrainConfig, TrainObserver, MetricsLine,
+        evaluate, predict as run_predict, train as run_train, BackendKind, LossKind, MetricsLine,
+        ObjectSet, RunDir, TrainConfig, TrainObserver,
     };
     use indicatif::{ProgressBar, ProgressStyle};
     use std::io::IsTerminal;
@@ -227,12 +227,15 @@ mod imp {
             let meshes = gpsym::bop::model_paths(&a.models)?;
             let mut wanted = std::collections::BTreeMap::new();
             for id in &ids {
-                let mesh = meshes.get(id).with_context(|| {
-                    format!("{}: no model for object {id}", a.models.display())
-                })?;
+                let mesh = meshes
+                    .get(id)
+                    .with_context(|| format!("{}: no model for object {id}", a.models.display()))?;
                 wanted.insert(*id, mesh.clone());
             }
-            eprintln!("analysing {} object model(s) for their grouped primitives", wanted.len());
+            eprintln!(
+                "analysing {} object model(s) for their grouped primitives",
+                wanted.len()
+            );
             ObjectSet::analyze(&wanted, 1000)?
         };
         let r_n_m = match (a.resume, a.r_n) {
@@ -279,8 +282,16 @@ mod imp {
             );
         }
         let mut bar = Bar(pb);
-        let summary = run_train(&config, &objects, &data.samples, &run, a.resume, &device, &mut bar)
-            .with_context(|| format!("training run {}", a.out.display()))?;
+        let summary = run_train(
+            &config,
+            &objects,
+            &data.samples,
+            &run,
+            a.resume,
+            &device,
+            &mut bar,
+        )
+        .with_context(|| format!("training run {}", a.out.display()))?;
         bar.0.finish_and_clear();
         match &a.json {
             Some(p) => crate::write_json(p, &summary)?,
@@ -312,7 +323,10 @@ mod imp {
         match &a.json {
             Some(p) => crate::write_json(p, &report)?,
             None => {
-                println!("{:>8} {:>7} {:>9} {:>9} {:>9}", "object", "crops", "ADD-S", "ADD(S)", "A(M)GPD");
+                println!(
+                    "{:>8} {:>7} {:>9} {:>9} {:>9}",
+                    "object", "crops", "ADD-S", "ADD(S)", "A(M)GPD"
+                );
                 for r in &report.per_object {
                     println!(
                         "{:>8} {:>7} {:>9.2} {:>9.2} {:>9.2}",
@@ -325,7 +339,11 @@ mod imp {
                 }
                 println!(
                     "{:>8} {:>7} {:>9.2} {:>9.2} {:>9.2}   (AUC up to 10 cm; {:.1} ms per crop)",
-                    "all", report.samples, report.adds_auc, report.add_or_adds_auc, report.amgpd_auc,
+                    "all",
+                    report.samples,
+                    report.adds_auc,
+                    report.add_or_adds_auc,
+                    report.amgpd_auc,
                     report.inference_ms_per_sample
                 );
             }
@@ -341,8 +359,8 @@ mod imp {
         let sample = gpsym::train::load_one_sample(&a.data, a.scene, a.image, a.gt, &opts)?;
         let (preds, ms) = run_predict(&net, &objects, std::slice::from_ref(&sample), 1, &device);
         let pred = preds.into_iter().next().context("no prediction")?;
-        let (add, adds, gp) = gpsym::train::distances(&objects, &sample, &pred)
-            .context("object not in the run")?;
+        let (add, adds, gp) =
+            gpsym::train::distances(&objects, &sample, &pred).context("object not in the run")?;
         let report = serde_json::json!({
             "scene_id": a.scene, "im_id": a.image, "gt_index": a.gt,
             "prediction": pred,

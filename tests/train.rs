@@ -46,12 +46,46 @@ fn a_small_xyznet_overfits_a_handful_of_synthetic_crops_then_evaluates_and_resum
     let run = tmp.path().join("run");
     let (data_s, run_s) = (data.to_str().unwrap(), run.to_str().unwrap());
     // T-LESS obj 5: category 2 (a 2-fold axis), so the loss is MGPD.
-    ok(&["synth", "--models", models, "--objects", "5", "--images", "4", "--seed", "1", "--out", data_s]);
     ok(&[
-        "train", "--data", data_s, "--models", models, "--objects", "5", "--loss", "amgpd",
-        "--steps", "150", "--batch-size", "4", "--width-mult", "0.125", "--resolution", "64",
-        "--seed", "1", "--no-augment", "--log-every", "10", "--checkpoint-every", "50",
-        "--out", run_s,
+        "synth",
+        "--models",
+        models,
+        "--objects",
+        "5",
+        "--images",
+        "4",
+        "--seed",
+        "1",
+        "--out",
+        data_s,
+    ]);
+    ok(&[
+        "train",
+        "--data",
+        data_s,
+        "--models",
+        models,
+        "--objects",
+        "5",
+        "--loss",
+        "amgpd",
+        "--steps",
+        "150",
+        "--batch-size",
+        "4",
+        "--width-mult",
+        "0.125",
+        "--resolution",
+        "64",
+        "--seed",
+        "1",
+        "--no-augment",
+        "--log-every",
+        "10",
+        "--checkpoint-every",
+        "50",
+        "--out",
+        run_s,
     ]);
     let l = losses(&run);
     assert_eq!(l.last().map(|x| x.0), Some(150));
@@ -62,8 +96,10 @@ fn a_small_xyznet_overfits_a_handful_of_synthetic_crops_then_evaluates_and_resum
         "the loss fell only from {first} to {last} (need 10×): {l:?}"
     );
 
-    let report: serde_json::Value =
-        serde_json::from_str(&ok(&["eval", "--run", run_s, "--data", data_s, "--json", "-"])).expect("eval JSON");
+    let report: serde_json::Value = serde_json::from_str(&ok(&[
+        "eval", "--run", run_s, "--data", data_s, "--json", "-",
+    ]))
+    .expect("eval JSON");
     for key in ["adds_auc", "add_or_adds_auc", "amgpd_auc"] {
         let v = report[key].as_f64().unwrap_or(-1.0);
         assert!((0.0..=100.0).contains(&v), "{key} = {v}");
@@ -73,19 +109,46 @@ fn a_small_xyznet_overfits_a_handful_of_synthetic_crops_then_evaluates_and_resum
     // Overfitted on exactly these crops: the training crops themselves are recovered well.
     assert!(report["amgpd_auc"].as_f64().unwrap() > 50.0, "{report}");
 
-    let pred: serde_json::Value =
-        serde_json::from_str(&ok(&["predict", "--run", run_s, "--data", data_s, "--image", "0"])).expect("predict JSON");
+    let pred: serde_json::Value = serde_json::from_str(&ok(&[
+        "predict", "--run", run_s, "--data", data_s, "--image", "0",
+    ]))
+    .expect("predict JSON");
     assert_eq!(pred["prediction"]["obj_id"], 5);
 
     // Resume: 20 more steps continue the log from step 150.
     ok(&[
-        "train", "--data", data_s, "--models", models, "--objects", "5", "--loss", "amgpd",
-        "--steps", "170", "--batch-size", "4", "--width-mult", "0.125", "--resolution", "64",
-        "--seed", "1", "--no-augment", "--log-every", "10", "--out", run_s, "--resume",
+        "train",
+        "--data",
+        data_s,
+        "--models",
+        models,
+        "--objects",
+        "5",
+        "--loss",
+        "amgpd",
+        "--steps",
+        "170",
+        "--batch-size",
+        "4",
+        "--width-mult",
+        "0.125",
+        "--resolution",
+        "64",
+        "--seed",
+        "1",
+        "--no-augment",
+        "--log-every",
+        "10",
+        "--out",
+        run_s,
+        "--resume",
     ]);
     let l2 = losses(&run);
     assert_eq!(&l2[..l.len()], &l[..]);
-    assert_eq!(l2.iter().map(|x| x.0).collect::<Vec<_>>().last(), Some(&170));
+    assert_eq!(
+        l2.iter().map(|x| x.0).collect::<Vec<_>>().last(),
+        Some(&170)
+    );
     assert_eq!(l2[l.len()].0, 160);
 }
 
@@ -96,15 +159,46 @@ fn a_diverging_run_stops_with_a_clear_message() {
     let tmp = tempfile::tempdir().expect("temp dir");
     let data = tmp.path().join("data");
     let (data_s, run_s) = (data.to_str().unwrap(), tmp.path().join("run"));
-    ok(&["synth", "--models", models, "--objects", "5", "--images", "2", "--seed", "2", "--out", data_s]);
+    ok(&[
+        "synth",
+        "--models",
+        models,
+        "--objects",
+        "5",
+        "--images",
+        "2",
+        "--seed",
+        "2",
+        "--out",
+        data_s,
+    ]);
     let out = gpsym(&[
-        "train", "--data", data_s, "--models", models, "--loss", "adds", "--steps", "50",
-        "--batch-size", "2", "--width-mult", "0.125", "--resolution", "64", "--lr", "1e30",
-        "--out", run_s.to_str().unwrap(),
+        "train",
+        "--data",
+        data_s,
+        "--models",
+        models,
+        "--loss",
+        "adds",
+        "--steps",
+        "50",
+        "--batch-size",
+        "2",
+        "--width-mult",
+        "0.125",
+        "--resolution",
+        "64",
+        "--lr",
+        "1e30",
+        "--out",
+        run_s.to_str().unwrap(),
     ]);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("stopped instead of training on garbage"), "{err}");
+    assert!(
+        err.contains("stopped instead of training on garbage"),
+        "{err}"
+    );
 }
 
 #[test]

@@ -8,7 +8,7 @@ use burn::optim::{AdamConfig, GradientsParams};
 use burn::prelude::*;
 use gpsym::gp::GpMetric;
 use gpsym::train::{
-    confidence_weighted, gather_prediction, pose_distance, Batch, BackendKind, LossKind,
+    confidence_weighted, gather_prediction, pose_distance, BackendKind, Batch, LossKind,
     LossTargets, Sample, XyzNetConfig,
 };
 
@@ -74,7 +74,13 @@ fn run(net: gpsym::train::XyzNet, device: &Device) -> (f32, Vec<f32>) {
             first_conf = out.confidence.clone().mean().into_scalar::<f32>();
         }
         let pred = gather_prediction(&out, &batch);
-        let d = pose_distance(LossKind::Amgpd, &t, &pred, batch.r_gt.clone(), batch.t_gt.clone());
+        let d = pose_distance(
+            LossKind::Amgpd,
+            &t,
+            &pred,
+            batch.r_gt.clone(),
+            batch.t_gt.clone(),
+        );
         let loss = confidence_weighted(d, pred.confidence, batch.weights.clone(), 0.01).mean();
         losses.push(loss.clone().into_scalar::<f32>());
         let grads = GradientsParams::from_grads(loss.backward(), &net);
@@ -89,14 +95,23 @@ fn wgpu_trains_like_the_cpu_backend() {
     let cpu = BackendKind::Cpu.device().expect("cpu device");
     let gpu = BackendKind::Wgpu.device().expect("wgpu device");
     cpu.seed(3);
-    let net = XyzNetConfig::new(1).with_width_mult(0.0625).with_resolution(32).init(&cpu);
+    let net = XyzNetConfig::new(1)
+        .with_width_mult(0.0625)
+        .with_resolution(32)
+        .init(&cpu);
     let (conf_cpu, loss_cpu) = run(net.clone(), &cpu);
     let (conf_gpu, loss_gpu) = run(net, &gpu);
     // Same weights, same data: the same forward pass and the same first steps.
-    assert!((conf_cpu - conf_gpu).abs() < 1e-3, "{conf_cpu} vs {conf_gpu}");
+    assert!(
+        (conf_cpu - conf_gpu).abs() < 1e-3,
+        "{conf_cpu} vs {conf_gpu}"
+    );
     for (a, b) in loss_cpu.iter().zip(&loss_gpu) {
         assert!(a.is_finite() && b.is_finite());
-        assert!((a - b).abs() <= 1e-2 * a.abs().max(1e-3), "cpu {loss_cpu:?} vs wgpu {loss_gpu:?}");
+        assert!(
+            (a - b).abs() <= 1e-2 * a.abs().max(1e-3),
+            "cpu {loss_cpu:?} vs wgpu {loss_gpu:?}"
+        );
     }
     assert!(loss_gpu[3] < loss_gpu[0], "wgpu losses {loss_gpu:?}");
 }

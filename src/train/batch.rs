@@ -22,7 +22,11 @@ pub fn valid_output_pixels(crop: &Sample) -> Vec<usize> {
     let mut out = Vec::new();
     for row in 0..side {
         for col in 0..side {
-            if crop.mask.get((4 * row) * r + 4 * col).is_some_and(|m| *m > 0.5) {
+            if crop
+                .mask
+                .get((4 * row) * r + 4 * col)
+                .is_some_and(|m| *m > 0.5)
+            {
                 out.push(row * side + col);
             }
         }
@@ -129,7 +133,8 @@ fn gather_head(head: Tensor<4>, k: usize, class: &[usize], pixels: &Tensor<2, In
         .iter()
         .flat_map(|&ci| std::iter::repeat_n(ci as i64, k * h * w))
         .collect();
-    let class_idx = Tensor::<4, Int>::from_data(TensorData::new(class_idx, [b, 1, k, h * w]), &device);
+    let class_idx =
+        Tensor::<4, Int>::from_data(TensorData::new(class_idx, [b, 1, k, h * w]), &device);
     let per_class = head
         .reshape([b, c, k, h * w])
         .gather(1, class_idx)

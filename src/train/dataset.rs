@@ -98,8 +98,10 @@ pub fn load_one_sample(
         .into_iter()
         .flatten()
         .find(|c| c.gt_index == gt_index as usize)
-        .ok_or_else(|| Error::Training(format!(
-            "scene {scene_id} image {im_id} gt {gt_index}: the instance gives no usable crop \
+        .ok_or_else(|| {
+            Error::Training(format!(
+                "scene {scene_id} image {im_id} gt {gt_index}: the instance gives no usable crop \
              (empty mask or too few depth points)"
-        )))
+            ))
+        })
 }

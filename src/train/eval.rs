@@ -36,7 +36,10 @@ impl Prediction {
     pub fn isometry(&self) -> Isometry3<f64> {
         let m = Matrix3::from_row_slice(&self.r_m2c);
         let r = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(m));
-        Isometry3::from_parts(Translation3::new(self.t_m2c_m[0], self.t_m2c_m[1], self.t_m2c_m[2]), r)
+        Isometry3::from_parts(
+            Translation3::new(self.t_m2c_m[0], self.t_m2c_m[1], self.t_m2c_m[2]),
+            r,
+        )
     }
 }
 
@@ -87,7 +90,8 @@ pub fn predict(
                 .unwrap_or(0);
             let q = |k: usize| quat[((i * c + class) * 4 + k) * hw + pixel] as f64;
             let t = |k: usize| trans[((i * c + class) * 3 + k) * hw + pixel] as f64;
-            let rot = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q(0), q(1), q(2), q(3)));
+            let rot =
+                UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q(0), q(1), q(2), q(3)));
             let m = rot.to_rotation_matrix();
             let tt = Vector3::new(t(0), t(1), t(2)) * s.r_n_m + s.centre_m;
             let mut r_m2c = [0.0; 9];
@@ -198,7 +202,11 @@ pub struct EvalReport {
 }
 
 /// Per-sample distances in metres: (ADD, ADD-S, A(M)GPD).
-pub fn distances(objects: &ObjectSet, sample: &Sample, pred: &Prediction) -> Option<(f64, f64, f64)> {
+pub fn distances(
+    objects: &ObjectSet,
+    sample: &Sample,
+    pred: &Prediction,
+) -> Option<(f64, f64, f64)> {
     let object = objects.get(sample.obj_id)?;
     let gt = ground_truth(sample);
     let est = pred.isometry();
@@ -236,7 +244,10 @@ pub fn evaluate(
         let add_d: Vec<f64> = sel.iter().map(|r| r.2 .0).collect();
         let adds_d: Vec<f64> = sel.iter().map(|r| r.2 .1).collect();
         let gp_d: Vec<f64> = sel.iter().map(|r| r.2 .2).collect();
-        let adds_or: Vec<f64> = sel.iter().map(|r| if r.1 { r.2 .1 } else { r.2 .0 }).collect();
+        let adds_or: Vec<f64> = sel
+            .iter()
+            .map(|r| if r.1 { r.2 .1 } else { r.2 .0 })
+            .collect();
         let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64 * 1e3;
         AucRow {
             obj_id,
@@ -257,7 +268,8 @@ pub fn evaluate(
     let per_object = ids
         .iter()
         .map(|&id| {
-            let sel: Vec<&(u32, bool, (f64, f64, f64))> = rows.iter().filter(|r| r.0 == id).collect();
+            let sel: Vec<&(u32, bool, (f64, f64, f64))> =
+                rows.iter().filter(|r| r.0 == id).collect();
             row(Some(id), &sel)
         })
         .collect();

@@ -33,7 +33,9 @@ impl std::str::FromStr for LossKind {
             "amgpd" | "agpd" | "mgpd" | "gadd" => Ok(LossKind::Amgpd),
             "adds" | "add-s" | "adi" => Ok(LossKind::Adds),
             "add" => Ok(LossKind::Add),
-            other => Err(format!("unknown loss `{other}` (expected amgpd, adds or add)")),
+            other => Err(format!(
+                "unknown loss `{other}` (expected amgpd, adds or add)"
+            )),
         }
     }
 }
@@ -189,7 +191,7 @@ pub fn pose_distance(
         LossKind::Adds => {
             let pred = pose_points(&targets.model_points, r_pred, t_pred); // [B, S, M, 3]
             let gt = pose_points(&targets.model_points, r_gt, t_gt); // [B, 1, M, 3]
-            // ES6D's direction: every predicted point to its nearest ground-truth point.
+                                                                     // ES6D's direction: every predicted point to its nearest ground-truth point.
             let diff = pred.unsqueeze_dim::<5>(3) - gt.unsqueeze_dim::<5>(2); // [B, S, M, M, 3]
             let d: Tensor<4> = norm_last(diff);
             d.min_dim(3).mean_dim(2).reshape([b, s])

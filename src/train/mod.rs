@@ -24,11 +24,12 @@ mod objects;
 mod training;
 
 pub use batch::{gather_prediction, valid_output_pixels, Batch, Sample};
-pub use dataset::{crop_options, default_r_n_m, load_one_sample, load_samples, object_ids, SampleSet};
+pub use dataset::{
+    crop_options, default_r_n_m, load_one_sample, load_samples, object_ids, SampleSet,
+};
 pub use eval::{auc, distances, evaluate, ground_truth, predict, AucRow, EvalReport, Prediction};
 pub use loss::{
-    confidence_weighted, pose_distance, quaternion_to_matrix, LossKind, LossTargets,
-    PosePrediction,
+    confidence_weighted, pose_distance, quaternion_to_matrix, LossKind, LossTargets, PosePrediction,
 };
 pub use model::{XyzNet, XyzNetConfig, XyzNetOutput};
 pub use objects::{ObjectModel, ObjectSet};

@@ -55,7 +55,10 @@ impl XyzNetConfig {
                 .with_padding(PaddingConfig2d::Explicit(1, 1, 1, 1))
                 .with_count_include_pad(true)
                 .init(),
-            layer1: vec![BasicBlock::new(c64, c64, 1, device), BasicBlock::new(c64, c64, 1, device)],
+            layer1: vec![
+                BasicBlock::new(c64, c64, 1, device),
+                BasicBlock::new(c64, c64, 1, device),
+            ],
             layer2: vec![
                 BasicBlock::new(c64, c128, 2, device),
                 BasicBlock::new(c128, c128, 1, device),
@@ -94,7 +97,10 @@ fn conv(c_in: usize, c_out: usize, k: usize, stride: usize, bias: bool, device: 
 }
 
 fn bn(c: usize, device: &Device) -> BatchNorm {
-    BatchNormConfig::new(c).with_epsilon(1e-5).with_momentum(0.1).init(device)
+    BatchNormConfig::new(c)
+        .with_epsilon(1e-5)
+        .with_momentum(0.1)
+        .init(device)
 }
 
 /// torchvision's BasicBlock with ES6D's 3×3 downsample branch.
@@ -109,8 +115,12 @@ pub struct BasicBlock {
 
 impl BasicBlock {
     fn new(c_in: usize, c_out: usize, stride: usize, device: &Device) -> Self {
-        let downsample = (c_in != c_out || stride != 1)
-            .then(|| (conv(c_in, c_out, 3, stride, false, device), bn(c_out, device)));
+        let downsample = (c_in != c_out || stride != 1).then(|| {
+            (
+                conv(c_in, c_out, 3, stride, false, device),
+                bn(c_out, device),
+            )
+        });
         BasicBlock {
             conv1: conv(c_in, c_out, 3, stride, false, device),
             bn1: bn(c_out, device),

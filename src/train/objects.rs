@@ -80,7 +80,13 @@ impl ObjectModel {
             .iter()
             .map(|g| {
                 g.iter()
-                    .map(|p| [(p.x / r_n_m) as f32, (p.y / r_n_m) as f32, (p.z / r_n_m) as f32])
+                    .map(|p| {
+                        [
+                            (p.x / r_n_m) as f32,
+                            (p.y / r_n_m) as f32,
+                            (p.z / r_n_m) as f32,
+                        ]
+                    })
                     .collect()
             })
             .collect()
@@ -91,7 +97,13 @@ impl ObjectModel {
         self.model_points_m
             .iter()
             .take(n)
-            .map(|p| [(p[0] / r_n_m) as f32, (p[1] / r_n_m) as f32, (p[2] / r_n_m) as f32])
+            .map(|p| {
+                [
+                    (p[0] / r_n_m) as f32,
+                    (p[1] / r_n_m) as f32,
+                    (p[2] / r_n_m) as f32,
+                ]
+            })
             .collect()
     }
 
@@ -127,7 +139,9 @@ impl ObjectSet {
 
     /// Class index of `obj_id`.
     pub fn class_of(&self, obj_id: u32) -> Option<usize> {
-        self.objects.binary_search_by_key(&obj_id, |o| o.obj_id).ok()
+        self.objects
+            .binary_search_by_key(&obj_id, |o| o.obj_id)
+            .ok()
     }
 
     /// The object with `obj_id`.

@@ -11,7 +11,9 @@ use crate::report::{analyze_file, ReportOptions};
 const R_N_M: f64 = 0.1;
 
 fn asset(name: &str) -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("assets")
+        .join(name)
 }
 
 /// (object model, symmetry set) of a bundled toy.
@@ -33,7 +35,12 @@ fn random_rotation(rng: &mut impl Rng) -> UnitQuaternion<f64> {
 }
 
 /// Distances (normalised units) of predicted poses `preds` to the ground truth `gt`.
-fn distances_of(kind: LossKind, object: &ObjectModel, gt: &Isometry3<f64>, preds: &[Isometry3<f64>]) -> Vec<f32> {
+fn distances_of(
+    kind: LossKind,
+    object: &ObjectModel,
+    gt: &Isometry3<f64>,
+    preds: &[Isometry3<f64>],
+) -> Vec<f32> {
     let device = Device::flex();
     let targets = LossTargets::from_object(
         &object.gp_normalised(R_N_M),
@@ -56,7 +63,10 @@ fn distances_of(kind: LossKind, object: &ObjectModel, gt: &Isometry3<f64>, preds
     };
     let m = gt.rotation.to_rotation_matrix();
     let r_gt: Vec<f32> = (0..9).map(|i| m[(i / 3, i % 3)] as f32).collect();
-    let t_gt: Vec<f32> = (gt.translation.vector / R_N_M).iter().map(|x| *x as f32).collect();
+    let t_gt: Vec<f32> = (gt.translation.vector / R_N_M)
+        .iter()
+        .map(|x| *x as f32)
+        .collect();
     let d = pose_distance(
         kind,
         &targets,
@@ -69,11 +79,17 @@ fn distances_of(kind: LossKind, object: &ObjectModel, gt: &Isometry3<f64>, preds
 
 /// The ground truth composed with a model-frame symmetry x ↦ R_S (x − c) + c.
 fn compose(gt: &Isometry3<f64>, s: &UnitQuaternion<f64>, centre_m: &Point3<f64>) -> Isometry3<f64> {
-    let about_centre = Isometry3::from_parts(Translation3::from(centre_m.coords - s * centre_m.coords), *s);
+    let about_centre = Isometry3::from_parts(
+        Translation3::from(centre_m.coords - s * centre_m.coords),
+        *s,
+    );
     gt * about_centre
 }
 
-fn symmetric_rotations(set: &crate::symmetry::SymmetrySet, rng: &mut impl Rng) -> Vec<UnitQuaternion<f64>> {
+fn symmetric_rotations(
+    set: &crate::symmetry::SymmetrySet,
+    rng: &mut impl Rng,
+) -> Vec<UnitQuaternion<f64>> {
     let mut out = set.discrete.clone();
     if let Some(axis) = set.continuous_axis {
         for d in set.discrete.clone() {
@@ -89,7 +105,13 @@ fn symmetric_rotations(set: &crate::symmetry::SymmetrySet, rng: &mut impl Rng) -
 #[test]
 fn amgpd_loss_is_zero_at_every_symmetric_pose_and_positive_elsewhere() {
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(3);
-    for name in ["cube.ply", "square_pyramid.ply", "cylinder.ply", "cone.ply", "asymmetric.ply"] {
+    for name in [
+        "cube.ply",
+        "square_pyramid.ply",
+        "cylinder.ply",
+        "cone.ply",
+        "asymmetric.ply",
+    ] {
         let (object, set, to_m) = toy(name);
         let centre_m = Point3::from(set.center.coords * to_m);
         let gt = Isometry3::from_parts(
@@ -138,7 +160,10 @@ fn quaternion_to_matrix_matches_nalgebra() {
         let q = random_rotation(&mut rng);
         // Unnormalised input: the conversion normalises.
         let raw = [q.w * 2.5, q.i * 2.5, q.j * 2.5, q.k * 2.5].map(|x| x as f32);
-        let m = quaternion_to_matrix(Tensor::from_data(TensorData::new(raw.to_vec(), [1, 1, 4]), &device));
+        let m = quaternion_to_matrix(Tensor::from_data(
+            TensorData::new(raw.to_vec(), [1, 1, 4]),
+            &device,
+        ));
         let m = m.into_data().try_into_vec::<f32>().expect("f32");
         let want = q.to_rotation_matrix();
         for i in 0..9 {
@@ -163,7 +188,10 @@ fn loss_of(params: &[f32], object: &ObjectModel, device: &Device) -> Tensor<1> {
         confidence: Tensor::ones([1, 1], device),
     };
     let r_gt = Tensor::<3>::from_data(
-        TensorData::new(vec![1.0f32, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0], [1, 3, 3]),
+        TensorData::new(
+            vec![1.0f32, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+            [1, 3, 3],
+        ),
         device,
     );
     let t_gt = Tensor::<2>::from_data(TensorData::new(vec![0.0f32, 0.0, 0.0], [1, 3]), device);
@@ -189,7 +217,10 @@ fn amgpd_gradients_match_finite_differences() {
             translation: p.clone().narrow(0, 4, 3).reshape([1, 1, 3]),
             confidence: Tensor::ones([1, 1], &ad),
         };
-        let eye = TensorData::new(vec![1.0f32, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0], [1, 3, 3]);
+        let eye = TensorData::new(
+            vec![1.0f32, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+            [1, 3, 3],
+        );
         let d = pose_distance(
             LossKind::Amgpd,
             &targets,
@@ -233,7 +264,10 @@ fn confidence_weighting_ignores_padding_and_rewards_confidence() {
 #[test]
 fn small_network_shapes_follow_the_layer_table() {
     let device = Device::flex();
-    let net = XyzNetConfig::new(3).with_width_mult(0.125).with_resolution(64).init(&device);
+    let net = XyzNetConfig::new(3)
+        .with_width_mult(0.125)
+        .with_resolution(64)
+        .init(&device);
     let input = Tensor::<4>::zeros([2, 6, 64, 64], &device);
     let out = net.forward(input);
     assert_eq!(out.translation.dims(), [2, 9, 16, 16]);
@@ -243,7 +277,9 @@ fn small_network_shapes_follow_the_layer_table() {
 
 #[test]
 fn learning_rate_warms_up_then_drops_tenfold() {
-    let c = TrainConfig::new(LossKind::Amgpd).with_steps(1000).with_learning_rate(0.002);
+    let c = TrainConfig::new(LossKind::Amgpd)
+        .with_steps(1000)
+        .with_learning_rate(0.002);
     assert_relative_eq!(c.learning_rate_at(0), 0.0002, epsilon = 1e-12);
     assert_relative_eq!(c.learning_rate_at(100), 0.002, epsilon = 1e-12);
     assert_relative_eq!(c.learning_rate_at(499), 0.002, epsilon = 1e-12);

@@ -367,7 +367,9 @@ pub fn train(
     // The sample order: a fresh seeded shuffle per epoch, reproducible on resume.
     let order_for_epoch = |epoch: usize| {
         let mut idx: Vec<usize> = (0..samples.len()).collect();
-        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(config.seed ^ (epoch as u64).wrapping_mul(0x9e37_79b9));
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(
+            config.seed ^ (epoch as u64).wrapping_mul(0x9e37_79b9),
+        );
         idx.shuffle(&mut rng);
         idx
     };
@@ -418,7 +420,13 @@ pub fn train(
             chosen
         };
         let batch = Batch::new(&chosen, class_of, config.max_pixels, &ad);
-        let (loss, dist) = batch_loss(&net, &batch, &targets, config.loss, config.confidence_weight);
+        let (loss, dist) = batch_loss(
+            &net,
+            &batch,
+            &targets,
+            config.loss,
+            config.confidence_weight,
+        );
         let loss_value: f64 = loss.clone().into_scalar::<f32>() as f64;
         if !loss_value.is_finite() {
             return Err(Error::Training(format!(
