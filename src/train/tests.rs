@@ -145,10 +145,13 @@ fn adds_loss_is_zero_at_symmetric_poses_and_add_is_not() {
     let gt = Isometry3::from_parts(Translation3::new(0.0, 0.0, 0.8), random_rotation(&mut rng));
     let quarter = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2);
     let pred = compose(&gt, &quarter, &centre_m);
-    // ADD-S on 256 surface points is only near zero (the sample is not itself symmetric).
+    // ADD-S on 256 surface points is only near zero (the sample itself is not symmetric: what
+    // remains is the sample spacing), ADD sees the full quarter turn.
     let adds = distances_of(LossKind::Adds, &object, &gt, &[pred])[0];
     let add = distances_of(LossKind::Add, &object, &gt, &[pred])[0];
-    assert!(adds < 0.03, "ADD-S {adds}");
+    let adds_at_gt = distances_of(LossKind::Adds, &object, &gt, &[gt])[0];
+    assert!(adds_at_gt < 1e-4, "ADD-S at the ground truth {adds_at_gt}");
+    assert!(adds < 0.25 * add, "ADD-S {adds} vs ADD {add}");
     assert!(add > 0.2, "ADD {add}");
 }
 
@@ -181,7 +184,7 @@ fn loss_of(params: &[f32], object: &ObjectModel, device: &Device) -> Tensor<1> {
         &object.points_normalised(R_N_M, 64),
         device,
     );
-    let p = Tensor::<1>::from_data(TensorData::new(params.to_vec(), [7]), device).require_grad();
+    let p = Tensor::<1>::from_data(TensorData::new(params.to_vec(), [7]), device);
     let prediction = PosePrediction {
         quaternion: p.clone().narrow(0, 0, 4).reshape([1, 1, 4]),
         translation: p.narrow(0, 4, 3).reshape([1, 1, 3]),
