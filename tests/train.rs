@@ -70,7 +70,7 @@ fn a_small_xyznet_overfits_a_handful_of_synthetic_crops_then_evaluates_and_resum
         "--loss",
         "amgpd",
         "--steps",
-        "150",
+        "300",
         "--batch-size",
         "4",
         "--width-mult",
@@ -88,7 +88,7 @@ fn a_small_xyznet_overfits_a_handful_of_synthetic_crops_then_evaluates_and_resum
         run_s,
     ]);
     let l = losses(&run);
-    assert_eq!(l.last().map(|x| x.0), Some(150));
+    assert_eq!(l.last().map(|x| x.0), Some(300));
     let first = l[0].1;
     let last = l.last().unwrap().1;
     assert!(
@@ -115,7 +115,7 @@ fn a_small_xyznet_overfits_a_handful_of_synthetic_crops_then_evaluates_and_resum
     .expect("predict JSON");
     assert_eq!(pred["prediction"]["obj_id"], 5);
 
-    // Resume: 20 more steps continue the log from step 150.
+    // Resume: 20 more steps continue the log from step 300.
     ok(&[
         "train",
         "--data",
@@ -127,7 +127,7 @@ fn a_small_xyznet_overfits_a_handful_of_synthetic_crops_then_evaluates_and_resum
         "--loss",
         "amgpd",
         "--steps",
-        "170",
+        "320",
         "--batch-size",
         "4",
         "--width-mult",
@@ -147,9 +147,9 @@ fn a_small_xyznet_overfits_a_handful_of_synthetic_crops_then_evaluates_and_resum
     assert_eq!(&l2[..l.len()], &l[..]);
     assert_eq!(
         l2.iter().map(|x| x.0).collect::<Vec<_>>().last(),
-        Some(&170)
+        Some(&320)
     );
-    assert_eq!(l2[l.len()].0, 160);
+    assert_eq!(l2[l.len()].0, 310);
 }
 
 #[test]

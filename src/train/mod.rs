@@ -76,7 +76,10 @@ impl BackendKind {
     }
 }
 
-/// Learnable parameters of the full-size network (width 1, 128×128) for `num_classes` classes.
+/// Learnable parameters of the network (width 1 = full size) for `num_classes` classes.
+///
+/// Batch-norm running statistics are buffers, not parameters: burn's `Module::num_params`
+/// counts them (2 × 9,920 values here), the reference's count does not, so they are skipped.
 ///
 /// ```
 /// // The reference's count for T-LESS (30 classes), checked layer by layer in
@@ -85,12 +88,43 @@ impl BackendKind {
 /// assert_eq!(gpsym::train::parameter_count(21, 1.0), 18_597_160);
 /// ```
 pub fn parameter_count(num_classes: usize, width_mult: f64) -> usize {
-    use burn::module::Module;
     let device = Device::flex();
-    XyzNetConfig::new(num_classes)
+    let net = XyzNetConfig::new(num_classes)
         .with_width_mult(width_mult)
-        .init(&device)
-        .num_params()
+        .init(&device);
+    learnable_parameters(&net)
+}
+
+/// Learnable parameters of a module, batch-norm running statistics excluded.
+pub fn learnable_parameters<M: burn::module::Module>(module: &M) -> usize {
+    use burn::module::{ModuleVisitor, Param};
+    struct Learnable {
+        path: Vec<String>,
+        count: usize,
+    }
+    impl ModuleVisitor for Learnable {
+        fn enter_module(&mut self, name: &str, _container_type: &str) {
+            self.path.push(name.to_string());
+        }
+        fn exit_module(&mut self, _name: &str, _container_type: &str) {
+            self.path.pop();
+        }
+        fn visit_float<const D: usize>(&mut self, param: &Param<burn::Tensor<D>>) {
+            let buffer = self
+                .path
+                .last()
+                .is_some_and(|n| n == "running_mean" || n == "running_var");
+            if !buffer {
+                self.count += param.lazy_shape().num_elements();
+            }
+        }
+    }
+    let mut v = Learnable {
+        path: Vec::new(),
+        count: 0,
+    };
+    module.visit(&mut v);
+    v.count
 }
 
 #[cfg(test)]

@@ -360,7 +360,7 @@ pub fn train(
         // A fresh run starts a fresh log.
         crate::util::write_atomic(&run.metrics(), b"")?;
     }
-    let parameters = net.num_params();
+    let parameters = super::learnable_parameters(&net);
     let targets = loss_targets(objects, r_n_m, config.model_points, &ad);
     let class_of = |id: u32| objects.class_of(id).unwrap_or(0);
 
