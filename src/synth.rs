@@ -18,7 +18,6 @@ use crate::mesh::shapes::cuboid;
 use crate::mesh::Mesh;
 use crate::render::{render, silhouette, Appearance, Camera, RenderObject, RenderOptions};
 use crate::report::Unit;
-use crate::util::write_atomic;
 use crate::{Error, Result};
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
@@ -427,7 +426,7 @@ pub fn synthesize(
         height: cam.height,
         width: cam.width,
     };
-    write_json(&out_dir.join("camera.json"), &camera)?;
+    crate::util::write_json_atomic(&out_dir.join("camera.json"), &camera)?;
     let info = SynthInfo {
         options: opts,
         models: ids
@@ -445,19 +444,10 @@ pub fn synthesize(
             })
             .collect(),
     };
-    write_json(&out_dir.join("synth_info.json"), &info)?;
+    crate::util::write_json_atomic(&out_dir.join("synth_info.json"), &info)?;
     Ok(SynthSummary {
         images: opts.n_images,
         instances: instances.iter().sum(),
         scenes: n_scenes,
     })
-}
-
-fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
-    let mut bytes = serde_json::to_vec_pretty(value).map_err(|e| Error::Write {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
-    bytes.push(b'\n');
-    write_atomic(path, &bytes)
 }

@@ -15,7 +15,6 @@
 use super::image_io::{
     decode_jpeg, decode_png, to_gray, to_rgb, write_mask_png, write_rgb_png, write_u16_png,
 };
-use crate::util::write_atomic;
 use crate::{Error, Result};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
@@ -519,19 +518,10 @@ impl SceneWriter {
             .json
             .into_inner()
             .map_err(|_| Error::Analysis("scene writer lock poisoned".into()))?;
-        write_json(&self.dir.join("scene_camera.json"), &json.camera)?;
-        write_json(&self.dir.join("scene_gt.json"), &json.gt)?;
-        write_json(&self.dir.join("scene_gt_info.json"), &json.info)
+        crate::util::write_json_atomic(&self.dir.join("scene_camera.json"), &json.camera)?;
+        crate::util::write_json_atomic(&self.dir.join("scene_gt.json"), &json.gt)?;
+        crate::util::write_json_atomic(&self.dir.join("scene_gt_info.json"), &json.info)
     }
-}
-
-fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
-    let mut bytes = serde_json::to_vec_pretty(value).map_err(|e| Error::Write {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
-    bytes.push(b'\n');
-    write_atomic(path, &bytes)
 }
 
 /// Object id → mesh file of a models folder. Files named `obj_XXXXXX.ply` (BOP) give their id;

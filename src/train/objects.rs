@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::gp::{GpMetric, GroupedPrimitives};
 use crate::report::{analyze_file, Analysed, ReportOptions};
 
@@ -151,20 +151,11 @@ impl ObjectSet {
 
     /// Reads `objects.json`.
     pub fn load(path: &Path) -> Result<ObjectSet> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::File {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
-        serde_json::from_str(&text).map_err(|e| Error::File {
-            path: path.to_path_buf(),
-            message: format!("not a gpsym objects file: {e}"),
-        })
+        crate::util::read_json(path, "not a gpsym objects file")
     }
 
     /// Writes `objects.json` atomically.
     pub fn save(&self, path: &Path) -> Result<()> {
-        let text = serde_json::to_string_pretty(self)
-            .map_err(|e| Error::InvalidOption(format!("serialising objects: {e}")))?;
-        crate::util::write_atomic(path, text.as_bytes())
+        crate::util::write_json_atomic(path, self)
     }
 }

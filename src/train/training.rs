@@ -141,15 +141,7 @@ impl RunDir {
 
     /// Reads the run's configuration.
     pub fn load_config(&self) -> Result<TrainConfig> {
-        let path = self.config();
-        let text = std::fs::read_to_string(&path).map_err(|e| Error::File {
-            path: path.clone(),
-            message: format!("not a gpsym run directory ({e})"),
-        })?;
-        serde_json::from_str(&text).map_err(|e| Error::File {
-            path,
-            message: format!("bad run configuration: {e}"),
-        })
+        crate::util::read_json(&self.config(), "bad run configuration")
     }
 
     /// Loads the trained network (inference mode) onto `device`.
@@ -342,7 +334,7 @@ pub fn train(
     let mut optim = AdamConfig::new().with_epsilon(1e-8).init();
     let mut start = 0usize;
     if resume && run.state().exists() {
-        let state: RunState = read_json(&run.state())?;
+        let state: RunState = crate::util::read_json(&run.state(), "bad checkpoint state")?;
         let path = run.model();
         net = net.try_load_file(&path).map_err(|e| Error::File {
             path: path.clone(),
@@ -355,7 +347,7 @@ pub fn train(
         })?;
         start = state.step;
     } else {
-        write_json(&run.config(), config)?;
+        crate::util::write_json_atomic(&run.config(), config)?;
         objects.save(&run.objects())?;
         // A fresh run starts a fresh log.
         crate::util::write_atomic(&run.metrics(), b"")?;
@@ -498,31 +490,12 @@ fn save_checkpoint(
         message: e.to_string(),
     })?;
     rename(&tmp, &opt)?;
-    write_json(&run.state(), &RunState { step })
+    crate::util::write_json_atomic(&run.state(), &RunState { step })
 }
 
 fn rename(from: &Path, to: &Path) -> Result<()> {
     std::fs::rename(from, to).map_err(|e| Error::Write {
         path: to.to_path_buf(),
-        message: e.to_string(),
-    })
-}
-
-fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
-    let text = serde_json::to_string_pretty(value).map_err(|e| Error::Write {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
-    crate::util::write_atomic(path, text.as_bytes())
-}
-
-fn read_json<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::File {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
-    serde_json::from_str(&text).map_err(|e| Error::File {
-        path: path.to_path_buf(),
         message: e.to_string(),
     })
 }
