@@ -213,6 +213,10 @@ struct AnalysisArgs {
     /// Paper style: drop the shortest principal axis of asymmetric objects.
     #[arg(long)]
     trim_asymmetric: bool,
+    /// Paper style, category 2: the axis tip lies at least this × the auxiliary ring radius from
+    /// the centroid (shorter tips give MGPD wrong minima; 0 = the pure extents).
+    #[arg(long, default_value_t = 1.0, value_parser = non_negative_f64)]
+    tip_min_ratio: f64,
 }
 
 #[derive(Args)]
@@ -311,7 +315,7 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
     let opts = ValidationOptions {
         samples: a.samples,
         neighbours: a.neighbours,
-        ..ValidationOptions::default()
+        ..ValidationOptions::for_loss(loss)
     };
     // One sample set and descent graph for every object; no progress bar in --json mode.
     let set = SampleSet::new(opts.samples, opts.neighbours);
@@ -602,6 +606,15 @@ fn progress(n: usize, quiet: bool, what: &str) -> ProgressBar {
     pb
 }
 
+/// A finite number ≥ 0 (clap value parser).
+fn non_negative_f64(s: &str) -> std::result::Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
+        Ok(_) => Err(format!("{s} is not a finite number ≥ 0")),
+        Err(e) => Err(format!("{s}: {e}")),
+    }
+}
+
 fn report_options(a: &AnalysisArgs, meshes: &[Mesh]) -> ReportOptions {
     let style = match a.gp_style {
         StyleArg::Paper => GpStyle::Paper,
@@ -628,6 +641,7 @@ fn report_options(a: &AnalysisArgs, meshes: &[Mesh]) -> ReportOptions {
             style,
             radius,
             trim_asymmetric: a.trim_asymmetric,
+            discrete_tip_min_ratio: a.tip_min_ratio,
             ..GpOptions::default()
         },
         unit: a.unit.map(|u| match u {

@@ -30,6 +30,13 @@ pub struct GpOptions {
     pub radius: Option<f64>,
     /// Paper style: drop the shortest principal axis of an asymmetric object (the reference's trim).
     pub trim_asymmetric: bool,
+    /// Paper style, category 2: the axis tip lies at least this × the auxiliary ring's radius
+    /// from the centroid (default 1). MGPD is a max of the tip term and the ring term, and
+    /// when the tip is much shorter than the ring the two tie at tilts of ≈ 120° and form
+    /// genuine wrong minima: below ≈ 0.9 for some orders in 2…13, at 0.4 (T-LESS obj 27's
+    /// extents) 16 of them (docs/validation.md, `examples/cat2_proportions.rs`). `0` keeps
+    /// the pure extents.
+    pub discrete_tip_min_ratio: f64,
     /// Surface samples used to measure extents.
     pub n_samples: usize,
 }
@@ -40,6 +47,7 @@ impl Default for GpOptions {
             style: GpStyle::Paper,
             radius: None,
             trim_asymmetric: false,
+            discrete_tip_min_ratio: 1.0,
             n_samples: 20_000,
         }
     }
@@ -59,7 +67,10 @@ impl GroupedPrimitives {
     /// Per category (supplement): 1 → one axis tip; 2 → the axis tip and |a| auxiliary points
     /// around the axis (metric MGPD); 3 → the centroid only; 4 → both axis tips; 5 → one group
     /// per orbit of axis tips under the symmetry group; asymmetric → three principal axes.
-    /// Group 0 is always the centroid. Points are absolute, in the mesh frame and unit.
+    /// Group 0 is always the centroid. Points are absolute, in the mesh frame and unit. Paper
+    /// style puts each group at the object's extent along it, except that a category-2 axis tip
+    /// is lengthened to the auxiliary ring's radius ([`GpOptions::discrete_tip_min_ratio`]), so
+    /// that every minimum of its MGPD is a correct pose.
     pub fn build(mesh: &Mesh, sym: &SymmetryAnalysis, opts: &GpOptions) -> GroupedPrimitives {
         let samples = mesh.sample_surface(opts.n_samples, 0x6770).points;
         let es6d = opts.style == GpStyle::Es6d;
@@ -187,7 +198,18 @@ impl GroupedPrimitives {
             })
             .collect();
         if !es6d {
-            // Paper style: auxiliary points at the full extent (the f·f above is 1).
+            // Paper style: auxiliary points at the full extent (the f·f above is 1), and for
+            // category 2 the tip no shorter than `discrete_tip_min_ratio` × the ring radius.
+            if sym.category == Category::Discrete && groups.len() == 2 {
+                let ring = groups[1].first().map_or(0.0, |v| v.norm());
+                let floor = opts.discrete_tip_min_ratio * ring;
+                if let Some(tip) = groups[0].first_mut() {
+                    let len = tip.norm();
+                    if len > 0.0 && len < floor {
+                        *tip *= floor / len;
+                    }
+                }
+            }
         } else {
             let longest = groups
                 .iter()

@@ -162,6 +162,11 @@ pub struct ValidateOptions {
     /// Run sphere descent ([`polish_minima`](super::polish_minima)) on the minima still off
     /// the symmetry set after confirmation (default true; at most `max_confirmed` of them).
     pub polish: bool,
+    /// Let sphere descent flood-fill the plateau of each minimum it keeps (default true).
+    /// Needed for maxima such as MGPD, whose landscapes have exactly flat curves; averages of
+    /// point distances (ADD, ADD-S) have none off the symmetry set, and there the fill only
+    /// walks the small sublevel ball of every genuine minimum, at 1000 point lookups per step.
+    pub plateau_search: bool,
     /// Plateau tolerance of the descent's minima, as a fraction of the value range (default
     /// 1e-6; see [`MinimaOptions::plateau`](super::MinimaOptions::plateau)).
     pub plateau_rel: f64,
@@ -188,6 +193,7 @@ impl Default for ValidateOptions {
             confirm: true,
             max_confirmed: 200,
             polish: true,
+            plateau_search: true,
             plateau_rel: 1e-6,
             value_tol_rel: 0.01,
             escape_factor: 3.0,
@@ -414,7 +420,9 @@ pub fn validate_landscape(
                 .collect();
             if !idx.is_empty() {
                 let mut popts = PolishOptions::from_covering_radius_deg(cov_deg);
-                popts.flat_tol = 0.25 * (vmax - vmin).max(0.0) * popts.lattice_step_rad;
+                if opts.plateau_search {
+                    popts.flat_tol = 0.25 * (vmax - vmin).max(0.0) * popts.lattice_step_rad;
+                }
                 let mut sub: Vec<Minimum> = idx.iter().map(|&i| minima[i].clone()).collect();
                 polish_minima(&mut sub, &distance, &popts);
                 for (m, &i) in sub.into_iter().zip(&idx) {

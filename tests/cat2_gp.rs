@@ -1,0 +1,115 @@
+//! Category 2 (one discrete axis, MGPD): the proportions of the grouped primitives decide
+//! whether every minimum of MGPD is a correct pose. A tip much shorter than the auxiliary ring
+//! gives genuine wrong minima (T-LESS obj 27 had 16 with its pure extents, tip/ring = 0.40);
+//! the paper-style GP therefore lengthens the tip to the ring radius.
+
+use gpsym::gp::{GpMetric, GpOptions, GroupedPrimitives};
+use gpsym::landscape::validate;
+use gpsym::mesh::shapes;
+use gpsym::metric::mgpd_batch;
+use gpsym::report::{analyze_mesh, ReportOptions};
+use gpsym::symmetry::{AnalysisOptions, SymmetrySet};
+use gpsym::validate::{validate_object_on, LossKind, SampleSet, ValidationOptions};
+use nalgebra::{Point3, UnitQuaternion, Vector3};
+use std::f64::consts::TAU;
+
+/// A unit ring of `n` points around z and a tip `tip_over_ring` up the axis.
+fn ideal_cat2_gp(n: u32, tip_over_ring: f64) -> (GroupedPrimitives, SymmetrySet) {
+    let c = Point3::origin();
+    let ring = (0..n)
+        .map(|k| {
+            let phi = TAU * k as f64 / n as f64;
+            Point3::new(phi.cos(), phi.sin(), 0.0)
+        })
+        .collect();
+    let gp = GroupedPrimitives {
+        metric: GpMetric::Mgpd,
+        groups: vec![vec![c], vec![Point3::new(0.0, 0.0, tip_over_ring)], ring],
+    };
+    let set = SymmetrySet {
+        center: c,
+        discrete: (0..n)
+            .map(|k| UnitQuaternion::from_axis_angle(&Vector3::z_axis(), TAU * k as f64 / n as f64))
+            .collect(),
+        continuous_axis: None,
+        spherical: false,
+    };
+    (gp, set)
+}
+
+fn incorrect_minima(set: &SampleSet, gp: &GroupedPrimitives, sym: &SymmetrySet) -> usize {
+    let c = sym.center;
+    validate(
+        &set.samples,
+        &set.neighbours,
+        |rs: &[UnitQuaternion<f64>]| mgpd_batch(gp, &c, rs),
+        sym,
+        "ideal category-2 GP",
+        2,
+        "MGPD",
+        set.covering_radius_deg,
+    )
+    .expect("validate")
+    .incorrect_minima
+}
+
+#[test]
+fn mgpd_has_only_correct_minima_when_the_tip_is_at_least_the_ring_radius() {
+    let set = SampleSet::new(30_000, 12);
+    for n in 2..=13 {
+        for ratio in [1.0, 1.5, 3.0, 10.0] {
+            let (gp, sym) = ideal_cat2_gp(n, ratio);
+            assert_eq!(
+                incorrect_minima(&set, &gp, &sym),
+                0,
+                "order {n}, tip/ring {ratio}"
+            );
+        }
+    }
+}
+
+#[test]
+fn mgpd_of_a_short_tip_and_a_wide_ring_has_wrong_minima() {
+    // obj 27's proportions with the pure extents: order 4, tip/ring 0.40.
+    let set = SampleSet::new(30_000, 12);
+    let (gp, sym) = ideal_cat2_gp(4, 0.4);
+    assert!(incorrect_minima(&set, &gp, &sym) > 0);
+}
+
+/// End to end through the analysis: flat pyramids (height a quarter of the base radius, so the
+/// tip's extent is a fraction of the ring's) of orders 3–9 get a GP whose MGPD has only
+/// correct minima; with the pure extents the square one does not.
+#[test]
+fn flat_pyramid_gp_has_only_correct_mgpd_minima() {
+    let set = SampleSet::new(30_000, 12);
+    let opts = ValidationOptions::default();
+    let report_opts = |tip_ratio: f64| ReportOptions {
+        analysis: AnalysisOptions {
+            rho: 13,
+            ..AnalysisOptions::default()
+        },
+        gp: GpOptions {
+            discrete_tip_min_ratio: tip_ratio,
+            ..GpOptions::default()
+        },
+        ..ReportOptions::default()
+    };
+    for n in 3..=9 {
+        let an =
+            analyze_mesh(shapes::pyramid(n, 40.0, 10.0), &report_opts(1.0), 0.0).expect("analysis");
+        assert_eq!(an.report.category, 2, "pyramid {n}");
+        let tip = (an.report.gp.groups[1][0] - an.report.gp.groups[0][0]).norm();
+        let ring = (an.report.gp.groups[2][0] - an.report.gp.groups[0][0]).norm();
+        assert!(tip >= ring - 1e-9, "pyramid {n}: tip {tip}, ring {ring}");
+        let v = validate_object_on(&an, LossKind::Amgpd, &opts, &set).expect("validate");
+        assert_eq!(
+            v.report.incorrect_minima, 0,
+            "pyramid {n}: {:?}",
+            v.report.worst_incorrect
+        );
+    }
+    let pure =
+        analyze_mesh(shapes::pyramid(4, 40.0, 10.0), &report_opts(0.0), 0.0).expect("analysis");
+    let v = validate_object_on(&pure, LossKind::Amgpd, &opts, &set).expect("validate");
+    assert!(v.report.incorrect_minima > 0);
+}
