@@ -190,10 +190,54 @@ fn pipeline(c: &mut Criterion) {
     g.finish();
 }
 
+/// An ADD-S validation from nothing: 10^5 super-Fibonacci rotations, 1000 surface points of a
+/// square pyramid (C4: ADD-S has wrong minima at its flips, so sphere descent runs on them),
+/// with the ADD-S defaults of `ValidationOptions::for_loss` (no confirmation, no plateau fill).
+fn adds_pipeline(c: &mut Criterion) {
+    let mesh = gpsym::mesh::shapes::pyramid(4, 40.0, 60.0);
+    let points = mesh.sample_surface(1000, 0xadd5).points;
+    let center = mesh.centroid().0;
+    let distance = |r: &[UnitQuaternion<f64>]| gpsym::metric::adds_batch(&points, &center, r);
+    let set = SymmetrySet {
+        center,
+        discrete: (0..4)
+            .map(|k| {
+                UnitQuaternion::from_axis_angle(
+                    &nalgebra::Vector3::z_axis(),
+                    std::f64::consts::FRAC_PI_2 * k as f64,
+                )
+            })
+            .collect(),
+        continuous_axis: None,
+        spherical: false,
+    };
+    let opts = gpsym::validate::ValidationOptions::for_loss(gpsym::validate::LossKind::Adds);
+    let mut g = c.benchmark_group("adds 10^5 x 1000 points");
+    g.sample_size(10).measurement_time(Duration::from_secs(30));
+    g.bench_function(
+        "sample + graph + evaluate + descent + minima + polish + classify",
+        |b| {
+            b.iter(|| {
+                let s = gpsym::validate::SampleSet::new(100_000, 12);
+                let land = Landscape::evaluate(s.samples.clone(), distance);
+                let meta = ReportMeta {
+                    source: "square pyramid".into(),
+                    category: 2,
+                    metric: "ADD-S".into(),
+                    covering_radius_deg: s.covering_radius_deg,
+                };
+                validate_landscape(&land, &s.neighbours, distance, &set, &meta, &opts.minima)
+            })
+        },
+    );
+    g.finish();
+}
+
 fn landscape(c: &mut Criterion) {
     bench_size(c, 100_000, "landscape 10^5");
     bench_size(c, 1_000_000, "landscape 10^6");
     pipeline(c);
+    adds_pipeline(c);
 }
 
 criterion_group!(benches, landscape);

@@ -8,7 +8,9 @@ use burn::optim::{AdamConfig, GradientsParams};
 use burn::prelude::*;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use gpsym::gp::GpMetric;
-use gpsym::train::{gather_prediction, Batch, LossKind, LossTargets, Sample, XyzNetConfig};
+use gpsym::train::{
+    gather_prediction, synthetic_crop, Batch, LossKind, LossTargets, Sample, XyzNetConfig,
+};
 
 fn forward_full_size(c: &mut Criterion) {
     let device = Device::flex();
@@ -31,42 +33,6 @@ fn forward_full_size(c: &mut Criterion) {
         });
     }
     group.finish();
-}
-
-fn synthetic_sample(resolution: usize, seed: u32) -> Sample {
-    // A textured disc of xyz points in the crop centre; enough for a realistic loss graph.
-    let r = resolution;
-    let mut input = vec![0.0f32; 6 * r * r];
-    let mut mask = vec![0.0f32; r * r];
-    for v in 0..r {
-        for u in 0..r {
-            let (x, y) = (u as f32 / r as f32 - 0.5, v as f32 / r as f32 - 0.5);
-            if x * x + y * y < 0.16 {
-                let i = v * r + u;
-                mask[i] = 1.0;
-                input[i] = x;
-                input[r * r + i] = y;
-                input[2 * r * r + i] = 0.1 * (x * 7.0 + seed as f32).sin();
-                for c in 3..6 {
-                    input[c * r * r + i] = ((u + v + c) % 7) as f32 / 7.0;
-                }
-            }
-        }
-    }
-    Sample {
-        obj_id: 1,
-        input,
-        mask,
-        resolution: r,
-        r_m2c: nalgebra::Matrix3::identity(),
-        t_norm: nalgebra::Vector3::new(0.0, 0.0, 0.1),
-        r_n_m: 0.1,
-        centre_m: nalgebra::Vector3::new(0.0, 0.0, 0.7),
-        scene_id: 0,
-        im_id: seed,
-        gt_index: 0,
-        window: [0, 0, r],
-    }
 }
 
 fn train_step_cpu_sized(c: &mut Criterion) {
@@ -93,7 +59,7 @@ fn train_step_cpu_sized(c: &mut Criterion) {
         .collect();
     let targets = LossTargets::from_object(&gp, GpMetric::Agpd, &pts, &device);
     let samples: Vec<Sample> = (0..batch_size as u32)
-        .map(|i| synthetic_sample(resolution, i))
+        .map(|i| synthetic_crop(resolution, i))
         .collect();
     let refs: Vec<&Sample> = samples.iter().collect();
     let batch = Batch::new(&refs, |_| 0, 64, &device);

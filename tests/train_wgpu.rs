@@ -8,45 +8,9 @@ use burn::optim::{AdamConfig, GradientsParams};
 use burn::prelude::*;
 use gpsym::gp::GpMetric;
 use gpsym::train::{
-    confidence_weighted, gather_prediction, pose_distance, BackendKind, Batch, LossKind,
-    LossTargets, Sample, XyzNetConfig,
+    confidence_weighted, gather_prediction, pose_distance, synthetic_crop, BackendKind, Batch,
+    LossKind, LossTargets, Sample, XyzNetConfig,
 };
-
-fn sample(resolution: usize, seed: u32) -> Sample {
-    let r = resolution;
-    let mut input = vec![0.0f32; 6 * r * r];
-    let mut mask = vec![0.0f32; r * r];
-    for v in 0..r {
-        for u in 0..r {
-            let (x, y) = (u as f32 / r as f32 - 0.5, v as f32 / r as f32 - 0.5);
-            if x * x + y * y < 0.16 {
-                let i = v * r + u;
-                mask[i] = 1.0;
-                input[i] = x;
-                input[r * r + i] = y;
-                input[2 * r * r + i] = 0.1 * (x * 5.0 + seed as f32).cos();
-                for c in 3..6 {
-                    input[c * r * r + i] = ((u * (c + 1) + v) % 5) as f32 / 5.0 - 0.4;
-                }
-            }
-        }
-    }
-    let angle = 0.3 * seed as f32;
-    Sample {
-        obj_id: 1,
-        input,
-        mask,
-        resolution: r,
-        r_m2c: *nalgebra::Rotation3::from_axis_angle(&nalgebra::Vector3::z_axis(), angle).matrix(),
-        t_norm: nalgebra::Vector3::new(0.0, 0.0, 0.05),
-        r_n_m: 0.1,
-        centre_m: nalgebra::Vector3::new(0.0, 0.0, 0.7),
-        scene_id: 0,
-        im_id: seed,
-        gt_index: 0,
-        window: [0, 0, r],
-    }
-}
 
 fn targets(device: &Device) -> LossTargets {
     let gp = vec![
@@ -61,7 +25,7 @@ fn targets(device: &Device) -> LossTargets {
 fn run(net: gpsym::train::XyzNet, device: &Device) -> (f32, Vec<f32>) {
     let device = device.clone().autodiff();
     let mut net = net.to_device(&device).train();
-    let samples: Vec<Sample> = (0..4).map(|i| sample(32, i)).collect();
+    let samples: Vec<Sample> = (0..4).map(|i| synthetic_crop(32, i)).collect();
     let refs: Vec<&Sample> = samples.iter().collect();
     let batch = Batch::new(&refs, |_| 0, 16, &device);
     let t = targets(&device);

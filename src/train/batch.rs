@@ -153,3 +153,51 @@ pub fn gather_prediction(output: &XyzNetOutput, batch: &Batch) -> PosePrediction
             .reshape([b, s]),
     }
 }
+
+/// A synthetic crop for benchmarks and backend checks: a disc of xyz points (radius 0.4 of
+/// the crop, a wavy depth that depends on `seed`) with a striped colour, object id 1, and a
+/// ground-truth rotation of 0.3·`seed` rad about z. It exercises the whole network and loss
+/// graph without any data on disk.
+///
+/// # Examples
+///
+/// ```
+/// let s = gpsym::train::synthetic_crop(32, 2);
+/// assert_eq!(s.input.len(), 6 * 32 * 32);
+/// assert!(s.mask.iter().filter(|&&m| m > 0.0).count() > 400);
+/// ```
+pub fn synthetic_crop(resolution: usize, seed: u32) -> Sample {
+    let r = resolution;
+    let mut input = vec![0.0f32; 6 * r * r];
+    let mut mask = vec![0.0f32; r * r];
+    for v in 0..r {
+        for u in 0..r {
+            let (x, y) = (u as f32 / r as f32 - 0.5, v as f32 / r as f32 - 0.5);
+            if x * x + y * y < 0.16 {
+                let i = v * r + u;
+                mask[i] = 1.0;
+                input[i] = x;
+                input[r * r + i] = y;
+                input[2 * r * r + i] = 0.1 * (x * 5.0 + seed as f32).cos();
+                for c in 3..6 {
+                    input[c * r * r + i] = ((u * (c + 1) + v) % 5) as f32 / 5.0 - 0.4;
+                }
+            }
+        }
+    }
+    let angle = 0.3 * seed as f32;
+    Sample {
+        obj_id: 1,
+        input,
+        mask,
+        resolution: r,
+        r_m2c: *nalgebra::Rotation3::from_axis_angle(&nalgebra::Vector3::z_axis(), angle).matrix(),
+        t_norm: nalgebra::Vector3::new(0.0, 0.0, 0.05),
+        r_n_m: 0.1,
+        centre_m: nalgebra::Vector3::new(0.0, 0.0, 0.7),
+        scene_id: 0,
+        im_id: seed,
+        gt_index: 0,
+        window: [0, 0, r],
+    }
+}

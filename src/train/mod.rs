@@ -23,7 +23,7 @@ mod model;
 mod objects;
 mod training;
 
-pub use batch::{gather_prediction, valid_output_pixels, Batch, Sample};
+pub use batch::{gather_prediction, synthetic_crop, valid_output_pixels, Batch, Sample};
 pub use dataset::{
     crop_options, default_r_n_m, load_one_sample, load_samples, object_ids, SampleSet,
 };

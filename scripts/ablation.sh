@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# The paper's loss ablation at CPU scale (docs/training.md): XYZNet trained on synthetic data
+# with the A(M)GPD loss and with the ADD-S loss, same data, budget and seed, both evaluated on
+# held-out synthetic images. Two datasets: T-LESS obj 5 (2-fold) + obj 27 (4-fold), and the
+# YCB-V bowl (continuous axis). Writes OUT/{data,runs,eval}/ and OUT/table.md.
+#
+#   scripts/ablation.sh [OUT]        (default target/ablation; STEPS=… WIDTH=… to resize)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+OUT="${1:-target/ablation}"
+SHARED="${GPSYM_SHARED:-../shared}"
+STEPS="${STEPS:-1500}"
+WIDTH="${WIDTH:-0.25}"
+RES="${RES:-64}"
+BATCH="${BATCH:-8}"
+SEED="${SEED:-7}"
+TRAIN_IMAGES="${TRAIN_IMAGES:-150}"
+TEST_IMAGES="${TEST_IMAGES:-40}"
+gpsym() { cargo run --quiet --features train -- "$@"; }
+
+mkdir -p "$OUT/data" "$OUT/runs" "$OUT/eval"
+# name | models | objects
+sets=("tless|$SHARED/data/tless/models|5,27" "ycbv|$SHARED/data/ycbv/models|13")
+for entry in "${sets[@]}"; do
+  IFS='|' read -r name models objects <<<"$entry"
+  [ -d "$OUT/data/$name-train" ] || gpsym synth --models "$models" --objects "$objects" \
+    --images "$TRAIN_IMAGES" --seed 1 --out "$OUT/data/$name-train" --quiet
+  [ -d "$OUT/data/$name-test" ] || gpsym synth --models "$models" --objects "$objects" \
+    --images "$TEST_IMAGES" --seed 2 --out "$OUT/data/$name-test" --quiet
+  for loss in amgpd adds; do
+    run="$OUT/runs/$name-$loss"
+    if [ ! -f "$run/done" ]; then
+      rm -rf "$run"
+      gpsym train --data "$OUT/data/$name-train" --models "$models" --objects "$objects" \
+        --loss "$loss" --steps "$STEPS" --batch-size "$BATCH" --width-mult "$WIDTH" \
+        --resolution "$RES" --seed "$SEED" --log-every 50 --checkpoint-every 500 --out "$run"
+      touch "$run/done"
+    fi
+    gpsym eval --run "$run" --data "$OUT/data/$name-test" --json "$OUT/eval/$name-$loss.json"
+  done
+done
+
+python3 - "$OUT" <<'PY'
+import json, sys, pathlib
+out = pathlib.Path(sys.argv[1])
+rows = ["| data | training loss | object | crops | ADD-S AUC | ADD(S) AUC | A(M)GPD AUC |",
+        "|---|---|---|---|---|---|---|"]
+for f in sorted((out / "eval").glob("*.json")):
+    name, loss = f.stem.split("-")
+    r = json.loads(f.read_text())
+    rows.append(f"| {name} | {loss} | all | {r['samples']} | {r['adds_auc']:.2f} | "
+                f"{r['add_or_adds_auc']:.2f} | {r['amgpd_auc']:.2f} |")
+    for o in r.get("per_object", []):
+        rows.append(f"| {name} | {loss} | {o['obj_id']} | {o['samples']} | {o['adds_auc']:.2f} | "
+                    f"{o['add_or_adds_auc']:.2f} | {o['amgpd_auc']:.2f} |")
+(out / "table.md").write_text("\n".join(rows) + "\n")
+print("\n".join(rows))
+PY
