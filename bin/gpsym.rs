@@ -440,7 +440,12 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
             "{} of {} objects have only correct minima under {}",
             reports.len() - bad,
             reports.len(),
-            reports.first().map_or("-", |r| r.metric.as_str())
+            // Each object's own A(M)GPD may be AGPD for some and MGPD for others.
+            match reports.first().map(|r| r.metric.as_str()) {
+                Some(m) if reports.iter().all(|r| r.metric == m) => m,
+                Some(_) => "A(M)GPD",
+                None => "-",
+            }
         );
         if bad > new_bad {
             println!("{} of them known (--known-incorrect)", bad - new_bad);

@@ -225,7 +225,9 @@ pub fn validate_object_on(
 }
 
 /// The paper's Fig. 1: A(M)GPD and ADD-S against the rotation angle (0–360°) about each
-/// symmetry axis (principal axes for asymmetric objects). Labels name the axis and the loss.
+/// symmetry axis (at most three; principal axes for asymmetric and spherical objects), and for
+/// a single axis (categories 1 and 2) also about an axis perpendicular to it. Labels name the
+/// axis and the loss.
 pub fn sweeps(
     analysed: &Analysed,
     steps: usize,
@@ -245,7 +247,7 @@ pub fn sweeps(
                 .map(|(i, a)| (format!("principal axis {i}"), *a))
                 .collect()
         } else {
-            analysed
+            let mut axes: Vec<(String, Unit<Vector3<f64>>)> = analysed
                 .symmetry
                 .axes
                 .iter()
@@ -254,7 +256,19 @@ pub fn sweeps(
                     let order = a.order.map_or("∞".to_string(), |n| n.to_string());
                     (format!("axis order {order}"), a.axis)
                 })
-                .collect()
+                .collect();
+            // A single axis: also turn the object over, about a perpendicular axis. That is
+            // where ADD-S has its wrong minima (the bowl upside down, the paper's Fig. 1).
+            if matches!(
+                analysed.symmetry.category,
+                Category::Continuous | Category::Discrete
+            ) {
+                if let Some(a) = analysed.symmetry.axes.first() {
+                    let (p, _) = crate::symmetry::refine::perpendicular_basis(&a.axis);
+                    axes.push(("a perpendicular axis".to_string(), p));
+                }
+            }
+            axes
         };
     let mut out = Vec::new();
     for (name, axis) in axes {

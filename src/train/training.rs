@@ -379,9 +379,13 @@ pub fn train(
     let mut window = (0.0f64, 0.0f64, 0usize, 0usize, Instant::now());
     let (mut first_loss, mut last_loss) = (None, None);
     let mut trained = 0usize;
+    let mut order: (usize, Vec<usize>) = (start / per_epoch, order_for_epoch(start / per_epoch));
     for step in start..config.steps {
         let epoch = step / per_epoch;
-        let order = order_for_epoch(epoch);
+        if order.0 != epoch {
+            order = (epoch, order_for_epoch(epoch));
+        }
+        let order = &order.1;
         let k = step % per_epoch;
         let chosen: Vec<&Sample> = order
             .iter()
