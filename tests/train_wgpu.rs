@@ -70,11 +70,16 @@ fn wgpu_trains_like_the_cpu_backend() {
         (conf_cpu - conf_gpu).abs() < 1e-3,
         "{conf_cpu} vs {conf_gpu}"
     );
-    for (a, b) in loss_cpu.iter().zip(&loss_gpu) {
+    // The first loss (forward only) and the second (after one Adam step) agree to float
+    // rounding. From the second update on they drift apart by a few per cent: Adam's first
+    // steps are ≈ lr · sign(g), so weights whose gradients are at rounding level move by ±lr
+    // differently on the two backends (measured on lavapipe: 1.7 % at step 2).
+    for (i, (a, b)) in loss_cpu.iter().zip(&loss_gpu).enumerate() {
         assert!(a.is_finite() && b.is_finite());
+        let tol = if i < 2 { 1e-3 } else { 5e-2 };
         assert!(
-            (a - b).abs() <= 1e-2 * a.abs().max(1e-3),
-            "cpu {loss_cpu:?} vs wgpu {loss_gpu:?}"
+            (a - b).abs() <= tol * a.abs().max(1e-3),
+            "step {i}: cpu {loss_cpu:?} vs wgpu {loss_gpu:?}"
         );
     }
     assert!(loss_gpu[3] < loss_gpu[0], "wgpu losses {loss_gpu:?}");

@@ -31,13 +31,13 @@ pub use eval::{auc, distances, evaluate, ground_truth, predict, AucRow, EvalRepo
 pub use loss::{
     confidence_weighted, pose_distance, quaternion_to_matrix, LossKind, LossTargets, PosePrediction,
 };
-pub use model::{XyzNet, XyzNetConfig, XyzNetOutput};
+pub use model::{upsample_bilinear_2x, XyzNet, XyzNetConfig, XyzNetOutput};
 pub use objects::{ObjectModel, ObjectSet};
 pub use training::{train, MetricsLine, Quiet, RunDir, TrainConfig, TrainObserver, TrainSummary};
 
 pub use burn::tensor::Device;
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 
 /// Which burn backend runs the network.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -68,7 +68,7 @@ impl BackendKind {
             #[cfg(feature = "wgpu")]
             BackendKind::Wgpu => Ok(Device::wgpu(burn::tensor::DeviceKind::DefaultDevice)),
             #[cfg(not(feature = "wgpu"))]
-            BackendKind::Wgpu => Err(Error::InvalidOption(
+            BackendKind::Wgpu => Err(crate::error::Error::InvalidOption(
                 "this gpsym was built without the `wgpu` feature (cargo build --features wgpu)"
                     .into(),
             )),

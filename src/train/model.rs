@@ -8,7 +8,6 @@
 
 use burn::module::Module;
 use burn::nn::conv::{Conv2d, Conv2dConfig};
-use burn::nn::interpolate::{Interpolate2d, Interpolate2dConfig, InterpolateMode};
 use burn::nn::pool::{AvgPool2d, AvgPool2dConfig};
 use burn::nn::{BatchNorm, BatchNormConfig, PaddingConfig2d};
 use burn::prelude::*;
@@ -71,11 +70,6 @@ impl XyzNetConfig {
                 BasicBlock::new(c256, c512, 1, device),
                 BasicBlock::new(c512, c512, 1, device),
             ],
-            up: Interpolate2dConfig::new()
-                .with_output_size(Some([self.output_side(), self.output_side()]))
-                .with_mode(InterpolateMode::Linear)
-                .with_align_corners(false)
-                .init(),
             embedding: conv(cat, c1024, 1, 1, true, device),
             embedding_bn: bn(c1024, device),
             point_net: PointNetBranch::new(c1024, self.ch(128), self.ch(256), c512, device),
@@ -85,6 +79,41 @@ impl XyzNetConfig {
             num_classes: self.num_classes,
         }
     }
+}
+
+/// Bilinear 2× upsampling of `[B, C, H, W]` to `[B, C, 2H, 2W]`, `align_corners = false`
+/// (the reference's `F.interpolate(…, mode="bilinear")` from the last stage to the output
+/// maps). Written with slices and sums because burn's wgpu backend has no bilinear
+/// interpolation backward; per axis, output 2i = ¾·x[i] + ¼·x[i−1] and 2i+1 = ¾·x[i] +
+/// ¼·x[i+1], the edge sample repeated (PyTorch clamps the source index the same way).
+pub fn upsample_bilinear_2x(x: Tensor<4>) -> Tensor<4> {
+    let up_h = upsample_axis_2x(x, 2);
+    upsample_axis_2x(up_h, 3)
+}
+
+fn upsample_axis_2x(x: Tensor<4>, dim: usize) -> Tensor<4> {
+    let dims = x.dims();
+    let n = dims[dim];
+    if n == 0 {
+        return x;
+    }
+    let prev = Tensor::cat(
+        vec![x.clone().narrow(dim, 0, 1), x.clone().narrow(dim, 0, n - 1)],
+        dim,
+    );
+    let next = Tensor::cat(
+        vec![
+            x.clone().narrow(dim, 1, n - 1),
+            x.clone().narrow(dim, n - 1, 1),
+        ],
+        dim,
+    );
+    let centre = x.mul_scalar(0.75);
+    let even = centre.clone().add(prev.mul_scalar(0.25));
+    let odd = centre.add(next.mul_scalar(0.25));
+    let mut out_dims = dims;
+    out_dims[dim] = 2 * n;
+    Tensor::stack::<5>(vec![even, odd], dim + 1).reshape(out_dims)
 }
 
 fn conv(c_in: usize, c_out: usize, k: usize, stride: usize, bias: bool, device: &Device) -> Conv2d {
@@ -224,7 +253,6 @@ pub struct XyzNet {
     layer2: Vec<BasicBlock>,
     layer3: Vec<BasicBlock>,
     layer4: Vec<BasicBlock>,
-    up: Interpolate2d,
     embedding: Conv2d,
     embedding_bn: BatchNorm,
     point_net: PointNetBranch,
@@ -282,7 +310,7 @@ impl XyzNet {
         let l4 = x;
         let [_, c4, _, _] = l4.dims();
         let global = l4.clone().mean_dims(&[2, 3]).expand([b, c4, h4, w4]);
-        let up = self.up.forward(l4);
+        let up = upsample_bilinear_2x(l4);
         let ft1 = self
             .embedding_bn
             .forward(self.embedding.forward(Tensor::cat(vec![l2, up, global], 1)));

@@ -288,3 +288,23 @@ fn learning_rate_warms_up_then_drops_tenfold() {
     assert_relative_eq!(c.learning_rate_at(499), 0.002, epsilon = 1e-12);
     assert_relative_eq!(c.learning_rate_at(500), 0.0002, epsilon = 1e-12);
 }
+
+/// The explicit 2× upsampling (used on every backend: wgpu has no bilinear backward) equals
+/// burn's bilinear interpolation with `align_corners = false`.
+#[test]
+fn upsample_bilinear_2x_matches_burn_interpolate() {
+    use burn::tensor::module::interpolate;
+    use burn::tensor::ops::{InterpolateMode, InterpolateOptions};
+    let device = Device::flex();
+    let x = Tensor::<4>::random([2, 3, 5, 4], burn::tensor::Distribution::Default, &device);
+    let ours = upsample_bilinear_2x(x.clone());
+    let theirs = interpolate(
+        x,
+        InterpolateOptions::new(InterpolateMode::Bilinear)
+            .with_align_corners(false)
+            .with_output_size([10, 8]),
+    );
+    assert_eq!(ours.dims(), [2, 3, 10, 8]);
+    let diff = (ours - theirs).abs().max().into_scalar::<f32>();
+    assert!(diff < 1e-5, "max difference {diff}");
+}
