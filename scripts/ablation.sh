@@ -4,19 +4,25 @@
 # held-out synthetic images. Two datasets: T-LESS obj 5 (2-fold) + obj 27 (4-fold), and the
 # YCB-V bowl (continuous axis). Writes OUT/{data,runs,eval}/ and OUT/table.md.
 #
-#   scripts/ablation.sh [OUT]        (default target/ablation; STEPS=… WIDTH=… to resize)
+#   scripts/ablation.sh [OUT]    (default target/ablation; STEPS=… WIDTH=… RES=… BATCH=… to resize,
+#                                 GPSYM=path/to/gpsym to use an existing build)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT="${1:-target/ablation}"
 SHARED="${GPSYM_SHARED:-../shared}"
-STEPS="${STEPS:-1500}"
+STEPS="${STEPS:-1200}"
 WIDTH="${WIDTH:-0.25}"
 RES="${RES:-64}"
 BATCH="${BATCH:-8}"
 SEED="${SEED:-7}"
 TRAIN_IMAGES="${TRAIN_IMAGES:-150}"
 TEST_IMAGES="${TEST_IMAGES:-40}"
-gpsym() { cargo run --quiet --features train -- "$@"; }
+# The gpsym binary to use (default: a release build with the trainer).
+if [ -z "${GPSYM:-}" ]; then
+  cargo build --release --features train
+  GPSYM=target/release/gpsym
+fi
+gpsym() { "$GPSYM" "$@"; }
 
 mkdir -p "$OUT/data" "$OUT/runs" "$OUT/eval"
 # name | models | objects
@@ -27,16 +33,23 @@ for entry in "${sets[@]}"; do
     --images "$TRAIN_IMAGES" --seed 1 --out "$OUT/data/$name-train" --quiet
   [ -d "$OUT/data/$name-test" ] || gpsym synth --models "$models" --objects "$objects" \
     --images "$TEST_IMAGES" --seed 2 --out "$OUT/data/$name-test" --quiet
-  for loss in amgpd adds; do
-    run="$OUT/runs/$name-$loss"
+  train_one() {
+    local loss="$1" run="$OUT/runs/$name-$1"
     if [ ! -f "$run/done" ]; then
       rm -rf "$run"
       gpsym train --data "$OUT/data/$name-train" --models "$models" --objects "$objects" \
         --loss "$loss" --steps "$STEPS" --batch-size "$BATCH" --width-mult "$WIDTH" \
-        --resolution "$RES" --seed "$SEED" --log-every 50 --checkpoint-every 500 --out "$run"
+        --resolution "$RES" --seed "$SEED" --log-every 50 --checkpoint-every 500 --out "$run" \
+        > "$OUT/runs/$name-$loss.log" 2>&1
       touch "$run/done"
     fi
-    gpsym eval --run "$run" --data "$OUT/data/$name-test" --json "$OUT/eval/$name-$loss.json"
+  }
+  # The two trainings are independent (one CPU core each at this size): run them side by side.
+  train_one amgpd & a=$!
+  train_one adds & b=$!
+  wait $a; wait $b
+  for loss in amgpd adds; do
+    gpsym eval --run "$OUT/runs/$name-$loss" --data "$OUT/data/$name-test" --json "$OUT/eval/$name-$loss.json"
   done
 done
 
