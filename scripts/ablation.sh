@@ -14,6 +14,9 @@ STEPS="${STEPS:-1200}"
 WIDTH="${WIDTH:-0.25}"
 RES="${RES:-64}"
 BATCH="${BATCH:-8}"
+# Model points of the ADD-S loss (the A(M)GPD loss uses none): its nearest-point search costs
+# pixels × points² per crop, 128 keeps the ADD-S run's step time near the A(M)GPD run's.
+MODEL_POINTS="${MODEL_POINTS:-128}"
 SEED="${SEED:-7}"
 TRAIN_IMAGES="${TRAIN_IMAGES:-150}"
 TEST_IMAGES="${TEST_IMAGES:-40}"
@@ -39,7 +42,7 @@ for entry in "${sets[@]}"; do
       rm -rf "$run"
       gpsym train --data "$OUT/data/$name-train" --models "$models" --objects "$objects" \
         --loss "$loss" --steps "$STEPS" --batch-size "$BATCH" --width-mult "$WIDTH" \
-        --resolution "$RES" --seed "$SEED" --log-every 50 --checkpoint-every 500 --out "$run" \
+        --resolution "$RES" --seed "$SEED" --model-points "$MODEL_POINTS" --log-every 50 --checkpoint-every 500 --out "$run" \
         > "$OUT/runs/$name-$loss.log" 2>&1
       touch "$run/done"
     fi

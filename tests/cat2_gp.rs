@@ -100,7 +100,8 @@ fn flat_pyramid_gp_has_only_correct_mgpd_minima() {
         assert_eq!(an.report.category, 2, "pyramid {n}");
         let tip = (an.report.gp.groups[1][0] - an.report.gp.groups[0][0]).norm();
         let ring = (an.report.gp.groups[2][0] - an.report.gp.groups[0][0]).norm();
-        assert!(tip >= ring - 1e-9, "pyramid {n}: tip {tip}, ring {ring}");
+        // The report rounds to 9 significant digits.
+        assert!(tip >= ring * (1.0 - 1e-6), "pyramid {n}: tip {tip}, ring {ring}");
         let v = validate_object_on(&an, LossKind::Amgpd, &opts, &set).expect("validate");
         assert_eq!(
             v.report.incorrect_minima, 0,

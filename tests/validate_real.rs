@@ -36,8 +36,9 @@ fn tless_27_mgpd_wrong_minima_go_with_a_tip_as_long_as_the_ring() {
     let gp = &an.report.gp;
     let tip = (gp.groups[1][0] - gp.groups[0][0]).norm();
     let ring = (gp.groups[2][0] - gp.groups[0][0]).norm();
+    // Equal up to the report's rounding to 9 significant digits.
     assert!(
-        (tip - ring).abs() < 1e-9 && (ring - 73.9).abs() < 0.5,
+        (tip - ring).abs() < 1e-6 * ring && (ring - 73.9).abs() < 0.5,
         "tip {tip}, ring {ring}"
     );
     let v = validate_object_on(&an, LossKind::Amgpd, &opts, &set).expect("validate");
