@@ -89,6 +89,8 @@ impl ValidationOptions {
         if matches!(loss, LossKind::Adds | LossKind::Add) {
             opts.minima.confirm = false;
             opts.minima.plateau_search = false;
+            // A mean over 1000 point terms has no sub-degree descending cones to aim into.
+            opts.minima.polish_angle_min_rad = 1e-3;
         }
         opts
     }

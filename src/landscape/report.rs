@@ -167,6 +167,10 @@ pub struct ValidateOptions {
     /// point distances (ADD, ADD-S) have none off the symmetry set, and there the fill only
     /// walks the small sublevel ball of every genuine minimum, at 1000 point lookups per step.
     pub plateau_search: bool,
+    /// Smallest angular step (radians) of sphere descent's pattern search on S² (default
+    /// 1e-4: the descending cones at A(M)GPD's half-turn saddles are a fraction of a degree
+    /// wide; see [`PolishOptions::angle_min_rad`](super::PolishOptions::angle_min_rad)).
+    pub polish_angle_min_rad: f64,
     /// Plateau tolerance of the descent's minima, as a fraction of the value range (default
     /// 1e-6; see [`MinimaOptions::plateau`](super::MinimaOptions::plateau)).
     pub plateau_rel: f64,
@@ -194,6 +198,7 @@ impl Default for ValidateOptions {
             max_confirmed: 200,
             polish: true,
             plateau_search: true,
+            polish_angle_min_rad: 1e-4,
             plateau_rel: 1e-6,
             value_tol_rel: 0.01,
             escape_factor: 3.0,
@@ -420,6 +425,7 @@ pub fn validate_landscape(
                 .collect();
             if !idx.is_empty() {
                 let mut popts = PolishOptions::from_covering_radius_deg(cov_deg);
+                popts.angle_min_rad = opts.polish_angle_min_rad;
                 if opts.plateau_search {
                     popts.flat_tol = 0.25 * (vmax - vmin).max(0.0) * popts.lattice_step_rad;
                 }
