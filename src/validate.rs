@@ -73,9 +73,11 @@ impl ValidationOptions {
     /// point lookups per rotation against ~20 for a GP, so their validation skips the two
     /// stages that exist for the non-smooth maxima and kinks of A(M)GPD: the randomised
     /// confirmation (sphere descent, which always runs, subsumes it) and the plateau flood
-    /// fill (ADD and ADD-S have no exactly flat sets off the symmetry set). On the YCB bowl
-    /// this takes an ADD-S validation of 10⁵ samples from 60 s to 12 s with the same 14
-    /// incorrect minima.
+    /// fill (ADD and ADD-S have no exactly flat sets off the symmetry set); sphere descent aims
+    /// more coarsely (48 probe directions, pattern steps down to 1e-3 rad), since a mean over
+    /// 1000 point terms has no sub-degree descending cones. On the YCB bowl this takes an ADD-S
+    /// validation of 10⁵ samples from 60 s to 6.5 s, with the same 14 incorrect minima (and the
+    /// same counts on obj 1, the clamp, the cone and the pyramid).
     ///
     /// # Examples
     ///
@@ -89,8 +91,10 @@ impl ValidationOptions {
         if matches!(loss, LossKind::Adds | LossKind::Add) {
             opts.minima.confirm = false;
             opts.minima.plateau_search = false;
-            // A mean over 1000 point terms has no sub-degree descending cones to aim into.
+            // A mean over 1000 point terms has no sub-degree descending cones to aim into, so
+            // sphere descent can aim more coarsely.
             opts.minima.polish_angle_min_rad = 1e-3;
+            opts.minima.polish_probe_directions = 48;
         }
         opts
     }

@@ -171,6 +171,9 @@ pub struct ValidateOptions {
     /// 1e-4: the descending cones at A(M)GPD's half-turn saddles are a fraction of a degree
     /// wide; see [`PolishOptions::angle_min_rad`](super::PolishOptions::angle_min_rad)).
     pub polish_angle_min_rad: f64,
+    /// Directions of sphere descent's first probe of each sphere (default 96; see
+    /// [`PolishOptions::probe_directions`](super::PolishOptions::probe_directions)).
+    pub polish_probe_directions: usize,
     /// Plateau tolerance of the descent's minima, as a fraction of the value range (default
     /// 1e-6; see [`MinimaOptions::plateau`](super::MinimaOptions::plateau)).
     pub plateau_rel: f64,
@@ -199,6 +202,7 @@ impl Default for ValidateOptions {
             polish: true,
             plateau_search: true,
             polish_angle_min_rad: 1e-4,
+            polish_probe_directions: 96,
             plateau_rel: 1e-6,
             value_tol_rel: 0.01,
             escape_factor: 3.0,
@@ -426,6 +430,7 @@ pub fn validate_landscape(
             if !idx.is_empty() {
                 let mut popts = PolishOptions::from_covering_radius_deg(cov_deg);
                 popts.angle_min_rad = opts.polish_angle_min_rad;
+                popts.probe_directions = opts.polish_probe_directions;
                 if opts.plateau_search {
                     popts.flat_tol = 0.25 * (vmax - vmin).max(0.0) * popts.lattice_step_rad;
                 }
