@@ -97,6 +97,12 @@ fn upsample_axis_2x(x: Tensor<4>, dim: usize) -> Tensor<4> {
     if n == 0 {
         return x;
     }
+    if n == 1 {
+        // A single sample: both neighbours are the sample itself.
+        let mut out_dims = dims;
+        out_dims[dim] = 2;
+        return Tensor::cat(vec![x.clone(), x], dim).reshape(out_dims);
+    }
     let prev = Tensor::cat(
         vec![x.clone().narrow(dim, 0, 1), x.clone().narrow(dim, 0, n - 1)],
         dim,
