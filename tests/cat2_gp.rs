@@ -3,38 +3,17 @@
 //! gives genuine wrong minima (T-LESS obj 27 had 16 with its pure extents, tip/ring = 0.40);
 //! the paper-style GP therefore lengthens the tip to the ring radius.
 
-use gpsym::gp::{GpMetric, GpOptions, GroupedPrimitives};
+use gpsym::gp::{GpOptions, GroupedPrimitives};
 use gpsym::landscape::validate;
 use gpsym::mesh::shapes;
 use gpsym::metric::mgpd_batch;
 use gpsym::report::{analyze_mesh, ReportOptions};
 use gpsym::symmetry::{AnalysisOptions, SymmetrySet};
 use gpsym::validate::{validate_object_on, LossKind, SampleSet, ValidationOptions};
-use nalgebra::{Point3, UnitQuaternion, Vector3};
-use std::f64::consts::TAU;
+use nalgebra::UnitQuaternion;
 
-/// A unit ring of `n` points around z and a tip `tip_over_ring` up the axis.
 fn ideal_cat2_gp(n: u32, tip_over_ring: f64) -> (GroupedPrimitives, SymmetrySet) {
-    let c = Point3::origin();
-    let ring = (0..n)
-        .map(|k| {
-            let phi = TAU * k as f64 / n as f64;
-            Point3::new(phi.cos(), phi.sin(), 0.0)
-        })
-        .collect();
-    let gp = GroupedPrimitives {
-        metric: GpMetric::Mgpd,
-        groups: vec![vec![c], vec![Point3::new(0.0, 0.0, tip_over_ring)], ring],
-    };
-    let set = SymmetrySet {
-        center: c,
-        discrete: (0..n)
-            .map(|k| UnitQuaternion::from_axis_angle(&Vector3::z_axis(), TAU * k as f64 / n as f64))
-            .collect(),
-        continuous_axis: None,
-        spherical: false,
-    };
-    (gp, set)
+    GroupedPrimitives::ideal_discrete(n, tip_over_ring)
 }
 
 fn incorrect_minima(set: &SampleSet, gp: &GroupedPrimitives, sym: &SymmetrySet) -> usize {

@@ -30,3 +30,42 @@ pub struct GroupedPrimitives {
     /// The groups; group 0 = `[centroid]`.
     pub groups: Vec<Vec<Point3<f64>>>,
 }
+
+impl GroupedPrimitives {
+    /// The ideal category-2 GP of an `order`-fold axis along z through the origin: `order`
+    /// auxiliary points on the unit circle and the axis tip at `tip_over_ring` up the axis
+    /// (metric MGPD), with its symmetry set C_order. The object of the proportion study in
+    /// docs/validation.md (`examples/cat2_proportions.rs`, `tests/cat2_gp.rs`).
+    ///
+    /// ```
+    /// let (gp, set) = gpsym::gp::GroupedPrimitives::ideal_discrete(4, 1.0);
+    /// assert_eq!(gp.groups.iter().map(|g| g.len()).collect::<Vec<_>>(), vec![1, 1, 4]);
+    /// assert_eq!(set.discrete.len(), 4);
+    /// ```
+    pub fn ideal_discrete(
+        order: u32,
+        tip_over_ring: f64,
+    ) -> (GroupedPrimitives, crate::symmetry::SymmetrySet) {
+        use std::f64::consts::TAU;
+        let turn = |k: u32| TAU * k as f64 / order.max(1) as f64;
+        let c = Point3::origin();
+        let ring = (0..order)
+            .map(|k| Point3::new(turn(k).cos(), turn(k).sin(), 0.0))
+            .collect();
+        let gp = GroupedPrimitives {
+            metric: GpMetric::Mgpd,
+            groups: vec![vec![c], vec![Point3::new(0.0, 0.0, tip_over_ring)], ring],
+        };
+        let set = crate::symmetry::SymmetrySet {
+            center: c,
+            discrete: (0..order.max(1))
+                .map(|k| {
+                    nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Vector3::z_axis(), turn(k))
+                })
+                .collect(),
+            continuous_axis: None,
+            spherical: false,
+        };
+        (gp, set)
+    }
+}
