@@ -145,6 +145,27 @@ fn bench_size(c: &mut Criterion, n: usize, label: &str) {
     g.finish();
 }
 
+/// One validation from nothing, as `gpsym validate` runs it: `n` super-Fibonacci rotations with
+/// their graph and covering radius, the landscape of `distance`, then descent, minima and
+/// classification. `(source, category, metric)` name the report.
+fn from_nothing(
+    n: usize,
+    distance: impl Fn(&[UnitQuaternion<f64>]) -> Vec<f64>,
+    set: &SymmetrySet,
+    (source, category, metric): (&str, u8, &str),
+    opts: &ValidateOptions,
+) -> gpsym::Result<gpsym::landscape::ValidateReport> {
+    let s = gpsym::validate::SampleSet::new(n, 12);
+    let land = Landscape::evaluate(s.samples.clone(), &distance);
+    let meta = ReportMeta {
+        source: source.into(),
+        category,
+        metric: metric.into(),
+        covering_radius_deg: s.covering_radius_deg,
+    };
+    validate_landscape(&land, &s.neighbours, &distance, set, &meta, opts)
+}
+
 /// The complete pipeline of one object from nothing: super-Fibonacci sampling, neighbour
 /// graph, covering radius, evaluation, descent, minima (plateaus, escape, refinement),
 /// confirmation, polish and classification. The number the 2 s target refers to.
@@ -168,20 +189,11 @@ fn pipeline(c: &mut Criterion) {
         "sample + graph + evaluate + descent + minima + classify",
         |b| {
             b.iter(|| {
-                let s = gpsym::validate::SampleSet::new(1_000_000, 12);
-                let land = Landscape::evaluate(s.samples.clone(), distance);
-                let meta = ReportMeta {
-                    source: "synthetic cube".into(),
-                    category: 5,
-                    metric: "AGPD".into(),
-                    covering_radius_deg: s.covering_radius_deg,
-                };
-                validate_landscape(
-                    &land,
-                    &s.neighbours,
+                from_nothing(
+                    1_000_000,
                     distance,
                     &set,
-                    &meta,
+                    ("synthetic cube", 5, "AGPD"),
                     &ValidateOptions::default(),
                 )
             })
@@ -218,15 +230,13 @@ fn adds_pipeline(c: &mut Criterion) {
         "sample + graph + evaluate + descent + minima + polish + classify",
         |b| {
             b.iter(|| {
-                let s = gpsym::validate::SampleSet::new(100_000, 12);
-                let land = Landscape::evaluate(s.samples.clone(), distance);
-                let meta = ReportMeta {
-                    source: "square pyramid".into(),
-                    category: 2,
-                    metric: "ADD-S".into(),
-                    covering_radius_deg: s.covering_radius_deg,
-                };
-                validate_landscape(&land, &s.neighbours, distance, &set, &meta, &opts.minima)
+                from_nothing(
+                    100_000,
+                    distance,
+                    &set,
+                    ("square pyramid", 2, "ADD-S"),
+                    &opts.minima,
+                )
             })
         },
     );

@@ -12,10 +12,6 @@ use gpsym::symmetry::{AnalysisOptions, SymmetrySet};
 use gpsym::validate::{validate_object_on, LossKind, SampleSet, ValidationOptions};
 use nalgebra::UnitQuaternion;
 
-fn ideal_cat2_gp(n: u32, tip_over_ring: f64) -> (GroupedPrimitives, SymmetrySet) {
-    GroupedPrimitives::ideal_discrete(n, tip_over_ring)
-}
-
 fn incorrect_minima(set: &SampleSet, gp: &GroupedPrimitives, sym: &SymmetrySet) -> usize {
     let c = sym.center;
     validate(
@@ -37,7 +33,7 @@ fn mgpd_has_only_correct_minima_when_the_tip_is_at_least_the_ring_radius() {
     let set = SampleSet::new(30_000, 12);
     for n in 2..=13 {
         for ratio in [1.0, 1.5, 3.0, 10.0] {
-            let (gp, sym) = ideal_cat2_gp(n, ratio);
+            let (gp, sym) = GroupedPrimitives::ideal_discrete(n, ratio);
             assert_eq!(
                 incorrect_minima(&set, &gp, &sym),
                 0,
@@ -51,7 +47,7 @@ fn mgpd_has_only_correct_minima_when_the_tip_is_at_least_the_ring_radius() {
 fn mgpd_of_a_short_tip_and_a_wide_ring_has_wrong_minima() {
     // obj 27's proportions with the pure extents: order 4, tip/ring 0.40.
     let set = SampleSet::new(30_000, 12);
-    let (gp, sym) = ideal_cat2_gp(4, 0.4);
+    let (gp, sym) = GroupedPrimitives::ideal_discrete(4, 0.4);
     assert!(incorrect_minima(&set, &gp, &sym) > 0);
 }
 
