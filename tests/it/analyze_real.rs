@@ -1,7 +1,7 @@
 //! The symmetry analysis on the real datasets in ../shared (T-LESS against BOP's annotations,
 //! YCB-V against the geometric expectations of the issue).
 
-mod common;
+use crate::common;
 
 use gpsym::bop::{compare, ModelsInfo};
 use gpsym::mesh::find_meshes;

@@ -2,7 +2,7 @@
 //! a synthetic dataset reads back what was rendered, crops of it lie on the GT-posed mesh, and
 //! the output is byte-identical for a seed.
 
-mod common;
+use crate::common;
 
 use gpsym::bop::scene::mask_bbox;
 use gpsym::bop::BopDataset;

@@ -1,7 +1,6 @@
 //! The wgpu backend runs the same training code as the CPU backend (feature `wgpu`). On a
 //! machine without a GPU this runs on Mesa's lavapipe (software Vulkan), which `.ci/run`
 //! installs, or on Mesa's software OpenGL.
-#![cfg(feature = "wgpu")]
 
 use burn::module::Module;
 use burn::optim::{AdamConfig, GradientsParams};

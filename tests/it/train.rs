@@ -1,8 +1,7 @@
 //! End to end through the CLI: `gpsym synth` → `gpsym train` → `gpsym eval` / `gpsym predict`,
 //! on a T-LESS model from ../shared. Needs the `train` feature.
-#![cfg(feature = "train")]
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::Command;

@@ -3,7 +3,7 @@
 //! descent) and T-LESS obj 27 (plateau points, now flood-filled, plus genuine wrong minima of
 //! its MGPD when the GP's axis tip is much shorter than its auxiliary ring).
 
-mod common;
+use crate::common;
 
 use gpsym::gp::{GpOptions, GpStyle};
 use gpsym::report::{analyze_file, ReportOptions};

@@ -1,0 +1,17 @@
+//! gpsym's integration tests, one test binary: every module links the same dependency graph
+//! once (ten separate binaries each linked rerun, burn and wgpu with all features).
+//!
+//! The real-data modules read `../shared` (or `$GPSYM_SHARED`) and fail loudly without it.
+
+mod common;
+
+mod analyze_real;
+mod analyze_toys;
+mod cat2_gp;
+mod mesh_io;
+mod render_synth;
+#[cfg(feature = "train")]
+mod train;
+#[cfg(feature = "wgpu")]
+mod train_wgpu;
+mod validate_real;
