@@ -2,16 +2,18 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
+use gpsym::batch::{Entry, ErrorEntry, Outcome};
 use gpsym::bop::{compare, ModelsInfo};
 use gpsym::gp::{GpOptions, GpStyle};
-use gpsym::mesh::{find_meshes, Mesh};
-use gpsym::report::{analyze_mesh, Analysed, ReportOptions, Unit};
-use gpsym::symmetry::AnalysisOptions;
+use gpsym::mesh::{scan_meshes, Mesh};
+use gpsym::report::{Analysed, ReportOptions, Unit};
+use gpsym::symmetry::{AnalysisOptions, MAX_ORDER_LIMIT};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 mod train_cli;
 
@@ -24,8 +26,8 @@ mod train_cli;
 struct Cli {
     #[command(subcommand)]
     command: Command,
-    /// Worker threads (default: all cores).
-    #[arg(long, global = true)]
+    /// Worker threads (default or 0: all cores; at most 256).
+    #[arg(long, global = true, value_parser = threads_arg)]
     threads: Option<usize>,
 }
 
@@ -41,8 +43,8 @@ enum Command {
         /// Mesh files or directories.
         #[arg(required = true)]
         paths: Vec<PathBuf>,
-        /// Repetitions per object.
-        #[arg(long, default_value_t = 3)]
+        /// Repetitions per object (1…1000).
+        #[arg(long, default_value_t = 3, value_parser = repeat_arg)]
         repeat: usize,
     },
     /// Print the XYZNet parameter count (feature `train`).
@@ -141,12 +143,20 @@ struct ValidateArgs {
     /// The distance to validate.
     #[arg(long, value_enum, default_value_t = LossArg::Amgpd)]
     metric: LossArg,
-    /// Super-Fibonacci SO(3) samples.
+    /// Super-Fibonacci SO(3) samples (100…5·10⁷, and what memory allows). A count too coarse
+    /// for the object's symmetries is an error (see --allow-coarse).
     #[arg(long, default_value_t = 100_000)]
     samples: usize,
-    /// Neighbours per sample in the descent graph.
+    /// Neighbours per sample in the descent graph (1…64).
     #[arg(long, default_value_t = 12)]
     neighbours: usize,
+    /// Run even when the sample set is too coarse to tell the object's symmetries apart (its
+    /// correctness tolerance above a quarter of their separation): such a pass proves little.
+    #[arg(long)]
+    allow_coarse: bool,
+    /// Stop at the first input that fails (default: report it, go on, exit 2 at the end).
+    #[arg(long)]
+    fail_fast: bool,
     /// Write the JSON reports ('-' = stdout): an array, one report per object.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -191,11 +201,12 @@ enum StyleArg {
 
 #[derive(Args)]
 struct AnalysisArgs {
-    /// Orders above this count as continuous (the paper's ρ).
-    #[arg(long, default_value_t = 6)]
+    /// Orders above this count as continuous (the paper's ρ; 1…120).
+    #[arg(long, default_value_t = 6, value_parser = rho_arg)]
     rho: u32,
-    /// Largest finite order searched.
-    #[arg(long, default_value_t = 24)]
+    /// Largest finite order searched (2…120). An object whose verified symmetries close into a
+    /// higher order is refused (raise the limit) rather than reported with a cut group.
+    #[arg(long, default_value_t = 24, value_parser = max_order_arg)]
     max_order: u32,
     /// Sampling seed (results are deterministic for a seed).
     #[arg(long, default_value_t = 7)]
@@ -233,18 +244,29 @@ struct AnalyzeArgs {
     /// Compare with an existing models_info.json and print the agreement table (exit 1 on any disagreement).
     #[arg(long)]
     compare: Option<PathBuf>,
+    /// Stop at the first input that fails (default: report it, go on, exit 2 at the end).
+    #[arg(long)]
+    fail_fast: bool,
     #[command(flatten)]
     viz: VizArgs,
     #[command(flatten)]
     analysis: AnalysisArgs,
 }
 
+/// The most worker threads: rayon starts them all up front, each with its own stack, and
+/// gpsym's parallelism (objects, orders, samples) gains nothing from more threads than cores.
+const MAX_THREADS: usize = 256;
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     if let Some(n) = cli.threads {
-        let _ = rayon::ThreadPoolBuilder::new()
+        if let Err(e) = rayon::ThreadPoolBuilder::new()
             .num_threads(n)
-            .build_global();
+            .build_global()
+        {
+            note(&format!("error: --threads {n}: {e}"));
+            return ExitCode::from(2);
+        }
     }
     let result = match cli.command {
         Command::Analyze(a) => run_analyze(a),
@@ -260,10 +282,95 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            note(&format!("error: {e:#}"));
             ExitCode::from(2)
         }
     }
+}
+
+/// Set once standard output's reader has gone (`gpsym analyze DIR | head -1`).
+static STDOUT_GONE: AtomicBool = AtomicBool::new(false);
+
+/// Writes to standard output. A broken pipe ends the output quietly, as Unix tools do (the
+/// exit code still reports the run); any other failure (a full disk) is an error.
+fn emit(args: std::fmt::Arguments) -> Result<()> {
+    if STDOUT_GONE.load(Ordering::Relaxed) {
+        return Ok(());
+    }
+    let mut out = std::io::stdout().lock();
+    match out.write_fmt(args).and_then(|_| out.flush()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
+            STDOUT_GONE.store(true, Ordering::Relaxed);
+            Ok(())
+        }
+        r => r.context("writing to standard output"),
+    }
+}
+
+/// `println!` through [`emit`]: `?`-propagates a failed write instead of panicking.
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        emit(format_args!("{}\n", format_args!($($arg)*)))?
+    };
+}
+
+/// A line on standard error that never panics: when stderr itself is gone there is nowhere
+/// left to report to.
+fn note(line: &str) {
+    let mut err = std::io::stderr().lock();
+    if writeln!(err, "{line}").is_err() {
+        // Nothing to do: the message has no channel left.
+    }
+}
+
+/// An integer argument within `lo..=hi`, the error giving the limit and `why`.
+fn bounded(s: &str, lo: u64, hi: u64, why: &str) -> std::result::Result<u64, String> {
+    let v: u64 = s.parse().map_err(|e| format!("{s}: {e}"))?;
+    if (lo..=hi).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{v} is outside {lo}..={hi}: {why}"))
+    }
+}
+
+fn threads_arg(s: &str) -> std::result::Result<usize, String> {
+    bounded(
+        s,
+        0,
+        MAX_THREADS as u64,
+        "rayon starts every thread up front, and more threads than cores only add contention",
+    )
+    .map(|v| v as usize)
+}
+
+fn max_order_arg(s: &str) -> std::result::Result<u32, String> {
+    bounded(
+        s,
+        2,
+        u64::from(MAX_ORDER_LIMIT),
+        "the group closure holds at most 240 rotations (the dihedral group D120), and every order is a separate test",
+    )
+    .map(|v| v as u32)
+}
+
+fn rho_arg(s: &str) -> std::result::Result<u32, String> {
+    bounded(
+        s,
+        1,
+        u64::from(MAX_ORDER_LIMIT),
+        "orders above --max-order (at most 120) are never measured",
+    )
+    .map(|v| v as u32)
+}
+
+fn repeat_arg(s: &str) -> std::result::Result<usize, String> {
+    bounded(
+        s,
+        1,
+        1000,
+        "a median needs one repetition, and a thousand already make it exact to the timer's noise",
+    )
+    .map(|v| v as usize)
 }
 
 fn run_synth(a: SynthArgs) -> Result<ExitCode> {
@@ -289,7 +396,7 @@ fn run_synth(a: SynthArgs) -> Result<ExitCode> {
     let pb = progress(opts.n_images, a.quiet, "rendering");
     let summary = synthesize(&opts, &a.out, &|| pb.inc(1))?;
     pb.finish_and_clear();
-    println!(
+    outln!(
         "wrote {} images ({} object instances) in {} scene(s) to {}",
         summary.images,
         summary.instances,
@@ -299,13 +406,61 @@ fn run_synth(a: SynthArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// Where `--png` puts each object's two figures.
+enum PngPlan {
+    /// One object: the figure at the path, its sweep next to it.
+    One(PathBuf),
+    /// Several objects: a directory with `<name>_validation.png` and `<name>_sweep.png`.
+    Dir(PathBuf),
+}
+
+impl PngPlan {
+    /// The plan for `png` and `n` objects; an existing file cannot hold several objects.
+    fn new(png: &Path, n: usize) -> std::result::Result<PngPlan, String> {
+        if n <= 1 {
+            return Ok(PngPlan::One(png.to_path_buf()));
+        }
+        match std::fs::metadata(png) {
+            Ok(m) if !m.is_dir() => Err(format!(
+                "--png {}: {n} objects write two figures each into a directory, but this is an existing file (give a directory, or one object)",
+                png.display()
+            )),
+            _ => Ok(PngPlan::Dir(png.to_path_buf())),
+        }
+    }
+
+    /// The figure and sweep paths of the object `name`.
+    fn paths(&self, name: &str) -> (PathBuf, PathBuf) {
+        match self {
+            PngPlan::One(png) => {
+                let stem = png
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default();
+                (png.clone(), png.with_file_name(format!("{stem}_sweep.png")))
+            }
+            PngPlan::Dir(dir) => (
+                dir.join(format!("{name}_validation.png")),
+                dir.join(format!("{name}_sweep.png")),
+            ),
+        }
+    }
+}
+
 fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
-    use gpsym::validate::{sweeps, validate_object_on, LossKind, SampleSet, ValidationOptions};
+    use gpsym::validate::{check_sample_budget, check_sampling, LossKind, SampleSet};
+    use gpsym::validate::{validate_object_on, ValidationOptions};
+    check_sample_budget(a.samples, a.neighbours)?;
     #[allow(unused_mut, clippy::let_unit_value)]
     let mut viz = open_viz(&a.viz)?;
     let files = collect_inputs(&a.paths)?;
     let json_stdout = a.json.as_deref() == Some(Path::new("-"));
-    let analysed = analyze_all(&files, &a.analysis, a.json.is_some())?;
+    let mut analysed = analyze_all(&files, &a.analysis, a.json.is_some(), a.fail_fast)?;
+    if files.len() == 1 {
+        if let Some(e) = gpsym::batch::first_error(&mut analysed) {
+            return Err(e.into());
+        }
+    }
     let loss = match a.metric {
         LossArg::Amgpd => LossKind::Amgpd,
         LossArg::Agpd => LossKind::Agpd,
@@ -319,125 +474,209 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
     };
     // One sample set and descent graph for every object; no progress bar in --json mode.
     let set = SampleSet::new(opts.samples, opts.neighbours);
+    if !a.allow_coarse {
+        // A coarse set passes vacuously: refuse before any object is validated.
+        let coarse: Vec<String> = analysed
+            .iter()
+            .filter_map(|o| o.result.as_ref().ok())
+            .filter_map(|an| check_sampling(an, &opts, &set).err())
+            .map(|e| e.to_string())
+            .collect();
+        if !coarse.is_empty() {
+            bail!("{}", coarse.join("\n"));
+        }
+    }
+    // Outputs that fail are reported at the end, after everything else was written.
+    let mut output_errors: Vec<String> = Vec::new();
+    let png_plan = match a.png.as_deref().map(|p| PngPlan::new(p, files.len())) {
+        Some(Err(e)) => {
+            output_errors.push(e);
+            None
+        }
+        Some(Ok(plan)) => Some(plan),
+        None => None,
+    };
     let pb = progress(analysed.len(), a.json.is_some(), "validate");
-    let mut reports = Vec::new();
-    for an in &analysed {
-        let v = validate_object_on(an, loss, &opts, &set)
-            .with_context(|| format!("validating {}", an.report.source))?;
+    let mut outcomes: Vec<Outcome<gpsym::landscape::ValidateReport>> = Vec::new();
+    for o in analysed {
+        let an = match o.result {
+            Ok(an) => an,
+            Err(e) => {
+                outcomes.push(Outcome {
+                    path: o.path,
+                    result: Err(e),
+                });
+                continue;
+            }
+        };
+        let v = match validate_object_on(&an, loss, &opts, &set) {
+            Ok(v) => v,
+            Err(e) if a.fail_fast => {
+                return Err(e).context(format!("validating {}", an.report.source))
+            }
+            Err(e) => {
+                outcomes.push(Outcome {
+                    path: o.path,
+                    result: Err(e),
+                });
+                continue;
+            }
+        };
         let name = object_name(&an.report.source);
-        let curves = if a.png.is_some() || a.viz.wanted() {
-            sweeps(an, 720, opts.model_points)
+        let curves = if png_plan.is_some() || a.viz.wanted() {
+            gpsym::validate::sweeps(&an, 720, opts.model_points)
         } else {
             Vec::new()
         };
         #[cfg(feature = "rerun")]
         for r in &mut viz {
-            r.log(&gpsym::viz::VizInput::from_analysed(&name, an).with_validation(&v, &curves))?;
+            r.log(&gpsym::viz::VizInput::from_analysed(&name, &an).with_validation(&v, &curves))?;
         }
-        if let Some(png) = &a.png {
-            let (main, sweep) = if analysed.len() == 1 {
-                (
-                    png.clone(),
-                    png.with_file_name(format!(
-                        "{}_sweep.png",
-                        png.file_stem()
-                            .map(|s| s.to_string_lossy().into_owned())
-                            .unwrap_or_default()
-                    )),
-                )
-            } else {
-                (
-                    png.join(format!("{name}_validation.png")),
-                    png.join(format!("{name}_sweep.png")),
-                )
-            };
-            if let Some(dir) = main.parent() {
-                std::fs::create_dir_all(dir).ok();
+        if let Some(plan) = &png_plan {
+            if let Err(e) = write_figures(plan, &name, &an, &v, &curves) {
+                output_errors.push(e.to_string());
             }
-            gpsym::plot::plot_validation_report(
-                &main,
-                &an.report.gp,
-                &v.landscape,
-                &v.report,
-                &an.symmetry.set,
-            )?;
-            gpsym::plot::plot_sweep_labeled(
-                &sweep,
-                &curves,
-                &format!("{name}: distance vs rotation angle"),
-                "rotation angle (deg)",
-                &format!(
-                    "distance ({})",
-                    if an.report.unit == Unit::Mm {
-                        "mm"
-                    } else {
-                        "m"
-                    }
-                ),
-            )?;
         }
-        reports.push(v.report);
+        outcomes.push(Outcome {
+            path: o.path,
+            result: Ok(v.report),
+        });
         pb.inc(1);
     }
     pb.finish_and_clear();
     finish_viz(viz)?;
     if let Some(j) = &a.json {
-        write_json(j, &reports)?;
-    }
-    if !json_stdout {
-        println!(
-            "{:<40} {:>4} {:>6} {:>7} {:>9} {:>7}  worst incorrect",
-            "object", "cat", "metric", "minima", "incorrect", "missed"
-        );
-        for r in &reports {
-            let name = Path::new(&r.source)
-                .iter()
-                .rev()
-                .take(2)
-                .collect::<Vec<_>>()
-                .into_iter()
-                .rev()
-                .collect::<PathBuf>();
-            let worst = r.worst_incorrect.as_ref().map_or("-".to_string(), |w| {
-                format!(
-                    "{:.1}° from S(O), value {:.3}",
-                    w.distance_to_symmetry_deg, w.value
-                )
-            });
-            println!(
-                "{:<40} {:>4} {:>6} {:>7} {:>9} {:>7}  {}",
-                name.display(),
-                r.category,
-                r.metric,
-                r.minima.len(),
-                r.incorrect_minima,
-                r.missed_symmetries.len(),
-                worst
-            );
+        let entries: Vec<Entry<'_, gpsym::landscape::ValidateReport>> = outcomes
+            .iter()
+            .map(|o| match &o.result {
+                Ok(r) => Entry::Report(r),
+                Err(e) => Entry::Error(ErrorEntry::new(&o.path, e)),
+            })
+            .collect();
+        if let Err(e) = write_json(j, &entries) {
+            output_errors.push(format!("{e:#}"));
         }
     }
+    if !json_stdout {
+        print_validation_table(&outcomes)?;
+    }
+    let (reports, failed) = split_outcomes(outcomes);
+    let verdict = validation_verdict(&reports, &a.known_incorrect, json_stdout)?;
+    for e in &output_errors {
+        note(&format!("error: {e}"));
+    }
+    let failures = report_failures(&failed, files.len());
+    Ok(if !output_errors.is_empty() {
+        ExitCode::from(2)
+    } else {
+        failures.unwrap_or(verdict)
+    })
+}
+
+/// The two PNG figures of one validated object.
+fn write_figures(
+    plan: &PngPlan,
+    name: &str,
+    an: &Analysed,
+    v: &gpsym::validate::Validation,
+    curves: &[(String, Vec<(f64, f64)>)],
+) -> gpsym::Result<()> {
+    let (main, sweep) = plan.paths(name);
+    gpsym::plot::plot_validation_report(
+        &main,
+        &an.report.gp,
+        &v.landscape,
+        &v.report,
+        &an.symmetry.set,
+    )?;
+    let unit = if an.report.unit == Unit::Mm {
+        "mm"
+    } else {
+        "m"
+    };
+    gpsym::plot::plot_sweep_labeled(
+        &sweep,
+        curves,
+        &format!("{name}: distance vs rotation angle"),
+        "rotation angle (deg)",
+        &format!("distance ({unit})"),
+    )
+}
+
+/// The table of `gpsym validate`, one row per input (failed inputs included).
+fn print_validation_table(outcomes: &[Outcome<gpsym::landscape::ValidateReport>]) -> Result<()> {
+    outln!(
+        "{:<40} {:>4} {:>6} {:>7} {:>9} {:>7}  worst incorrect",
+        "object",
+        "cat",
+        "metric",
+        "minima",
+        "incorrect",
+        "missed"
+    );
+    for o in outcomes {
+        let name = o
+            .path
+            .iter()
+            .rev()
+            .take(2)
+            .collect::<Vec<_>>()
+            .into_iter()
+            .rev()
+            .collect::<PathBuf>();
+        let r = match &o.result {
+            Ok(r) => r,
+            Err(e) => {
+                outln!("{:<40} ERROR {e}", name.display());
+                continue;
+            }
+        };
+        let worst = r.worst_incorrect.as_ref().map_or("-".to_string(), |w| {
+            format!(
+                "{:.1}° from S(O), value {:.3}",
+                w.distance_to_symmetry_deg, w.value
+            )
+        });
+        outln!(
+            "{:<40} {:>4} {:>6} {:>7} {:>9} {:>7}  {}",
+            name.display(),
+            r.category,
+            r.metric,
+            r.minima.len(),
+            r.incorrect_minima,
+            r.missed_symmetries.len(),
+            worst
+        );
+    }
+    Ok(())
+}
+
+/// The verdict of a validation: exit 0 when every object is valid (no incorrect minimum and no
+/// missed symmetry) or a listed known failure, 1 otherwise, or when a `--known-incorrect` entry
+/// is stale (no such object fails any more).
+fn validation_verdict(
+    reports: &[gpsym::landscape::ValidateReport],
+    known_incorrect: &[String],
+    json_stdout: bool,
+) -> Result<ExitCode> {
     let known = |r: &gpsym::landscape::ValidateReport| {
-        a.known_incorrect
+        known_incorrect
             .iter()
             .any(|k| r.source.ends_with(k.as_str()))
     };
-    let bad = reports.iter().filter(|r| r.incorrect_minima > 0).count();
-    let new_bad = reports
-        .iter()
-        .filter(|r| r.incorrect_minima > 0 && !known(r))
-        .count();
-    let stale: Vec<&String> = a
-        .known_incorrect
+    let bad = reports.iter().filter(|r| !r.valid).count();
+    let new_bad = reports.iter().filter(|r| !r.valid && !known(r)).count();
+    let stale: Vec<&String> = known_incorrect
         .iter()
         .filter(|k| {
             !reports
                 .iter()
-                .any(|r| r.incorrect_minima > 0 && r.source.ends_with(k.as_str()))
+                .any(|r| !r.valid && r.source.ends_with(k.as_str()))
         })
         .collect();
     if !json_stdout {
-        println!(
-            "{} of {} objects have only correct minima under {}",
+        outln!(
+            "{} of {} objects valid under {} (only correct minima, no missed symmetry)",
             reports.len() - bad,
             reports.len(),
             // Each object's own A(M)GPD may be AGPD for some and MGPD for others.
@@ -448,11 +687,13 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
             }
         );
         if bad > new_bad {
-            println!("{} of them known (--known-incorrect)", bad - new_bad);
+            outln!("{} of them known (--known-incorrect)", bad - new_bad);
         }
     }
     for k in &stale {
-        eprintln!("error: --known-incorrect {k}: no such object with incorrect minima (stale)");
+        note(&format!(
+            "error: --known-incorrect {k}: no such object fails validation (stale)"
+        ));
     }
     Ok(if new_bad == 0 && stale.is_empty() {
         ExitCode::SUCCESS
@@ -501,20 +742,20 @@ fn run_bench(paths: &[PathBuf], repeat: usize) -> Result<ExitCode> {
         .map(|f| gpsym::report::analyze_file(f, &opts))
         .collect::<gpsym::Result<Vec<_>>>()?;
     let wall = t.elapsed().as_secs_f64();
-    println!("objects: {}", files.len());
-    println!(
+    outln!("objects: {}", files.len());
+    outln!(
         "per object, load + analysis, 1 thread: median {:.3} s, min {:.3} s, max {:.3} s",
         sorted[sorted.len() / 2],
         sorted[0],
         sorted[sorted.len() - 1]
     );
-    println!(
+    outln!(
         "per object, load + analysis, 2 threads: median {:.3} s, min {:.3} s, max {:.3} s",
         per_object_2[per_object_2.len() / 2],
         per_object_2[0],
         per_object_2[per_object_2.len() - 1]
     );
-    println!(
+    outln!(
         "whole run on {} threads: {:.2} s",
         rayon::current_num_threads(),
         wall
@@ -526,7 +767,7 @@ fn run_assets(out: &Path) -> Result<ExitCode> {
     for (name, mesh, category) in gpsym::mesh::shapes::toy_assets() {
         let path = out.join(name);
         gpsym::util::write_atomic(&path, mesh.to_ply_ascii().as_bytes())?;
-        println!("{} (expected category {category})", path.display());
+        outln!("{} (expected category {category})", path.display());
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -588,14 +829,18 @@ fn finish_viz(_: ()) -> Result<()> {
     Ok(())
 }
 
+/// The mesh files under `paths` (each real file once); prints a warning for every entry that
+/// is not a regular file (never opened: a FIFO would block).
 fn collect_inputs(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
-    let mut files = Vec::new();
-    for p in paths {
-        files.extend(find_meshes(p)?);
+    let scan = scan_meshes(paths)?;
+    for s in &scan.skipped {
+        note(&format!(
+            "warning: skipping {}: {}, not a regular file",
+            s.path.display(),
+            s.what
+        ));
     }
-    files.sort();
-    files.dedup();
-    Ok(files)
+    Ok(scan.files)
 }
 
 fn progress(n: usize, quiet: bool, what: &str) -> ProgressBar {
@@ -656,36 +901,61 @@ fn report_options(a: &AnalysisArgs, meshes: &[Mesh]) -> ReportOptions {
     }
 }
 
-/// Loads and analyses every input in parallel; results in input order.
-fn analyze_all(files: &[PathBuf], args: &AnalysisArgs, quiet: bool) -> Result<Vec<Analysed>> {
+/// Loads and analyses every input in parallel; results in input order, one per input. With
+/// `fail_fast`, the first failure ends the run (the error is returned).
+fn analyze_all(
+    files: &[PathBuf],
+    args: &AnalysisArgs,
+    quiet: bool,
+    fail_fast: bool,
+) -> Result<Vec<Outcome<Analysed>>> {
     let pb = progress(files.len() * 2, quiet, "analyze");
-    let loaded: Vec<(Mesh, f64)> = files
-        .par_iter()
-        .map(|f| {
-            let t = std::time::Instant::now();
-            let m = Mesh::load(f);
-            pb.inc(1);
-            m.map(|m| (m, t.elapsed().as_secs_f64() * 1e3))
-        })
-        .collect::<gpsym::Result<_>>()?;
-    let meshes: Vec<Mesh> = loaded.iter().map(|(m, _)| m.clone()).collect();
+    let tick = || pb.inc(1);
+    let mut loaded = gpsym::batch::load_all(files, &tick);
+    if fail_fast {
+        if let Some(e) = gpsym::batch::first_error(&mut loaded) {
+            return Err(e.into());
+        }
+    }
+    let meshes: Vec<Mesh> = loaded
+        .iter()
+        .filter_map(|o| o.result.as_ref().ok().map(|(m, _)| m.clone()))
+        .collect();
     let opts = report_options(args, &meshes);
-    let out = loaded
-        .into_par_iter()
-        .map(|(m, t)| {
-            let r = analyze_mesh(m, &opts, t);
-            pb.inc(1);
-            r
-        })
-        .collect::<gpsym::Result<Vec<_>>>()?;
+    let mut out = gpsym::batch::analyze_loaded(loaded, &opts, &tick);
     pb.finish_and_clear();
+    if fail_fast {
+        if let Some(e) = gpsym::batch::first_error(&mut out) {
+            return Err(e.into());
+        }
+    }
     Ok(out)
+}
+
+/// Splits outcomes into the results and the error entries of the failed inputs.
+fn split_outcomes<T>(outcomes: Vec<Outcome<T>>) -> (Vec<T>, Vec<ErrorEntry>) {
+    let mut ok = Vec::new();
+    let mut failed = Vec::new();
+    for o in outcomes {
+        match o.result {
+            Ok(v) => ok.push(v),
+            Err(e) => failed.push(ErrorEntry::new(&o.path, &e)),
+        }
+    }
+    (ok, failed)
+}
+
+/// Prints the failure summary (stderr) of a batch; the exit code a run with failures gets (2).
+fn report_failures(failed: &[ErrorEntry], total: usize) -> Option<ExitCode> {
+    let text = gpsym::batch::failure_summary(failed, total)?;
+    note(&format!("error: {text}"));
+    Some(ExitCode::from(2))
 }
 
 fn write_json(target: &Path, value: &impl serde::Serialize) -> Result<()> {
     let text = serde_json::to_string_pretty(value)? + "\n";
     if target == Path::new("-") {
-        print!("{text}");
+        emit(format_args!("{text}"))?;
     } else {
         gpsym::util::write_atomic(target, text.as_bytes())?;
     }
@@ -701,7 +971,36 @@ fn run_analyze(a: AnalyzeArgs) -> Result<ExitCode> {
     let mut viz = open_viz(&a.viz)?;
     let files = collect_inputs(&a.paths)?;
     let json_stdout = a.json.as_deref() == Some(Path::new("-"));
-    let results = analyze_all(&files, &a.analysis, json_stdout)?;
+    let mut outcomes = analyze_all(&files, &a.analysis, json_stdout, a.fail_fast)?;
+    if files.len() == 1 {
+        // One input: its error is the run's error, as it always was.
+        if let Some(e) = gpsym::batch::first_error(&mut outcomes) {
+            return Err(e.into());
+        }
+    }
+    // The JSON keeps input order, with an error entry for each failed input.
+    let entries: Vec<Entry<'_, gpsym::report::AnalyzeReport>> = outcomes
+        .iter()
+        .map(|o| match &o.result {
+            Ok(an) => Entry::Report(&an.report),
+            Err(e) => Entry::Error(ErrorEntry::new(&o.path, e)),
+        })
+        .collect();
+    if let Some(j) = &a.json {
+        match entries.as_slice() {
+            [Entry::Report(one)] => write_json(j, one)?,
+            _ => write_json(j, &entries)?,
+        }
+    }
+    if !json_stdout && a.compare.is_none() {
+        for o in &outcomes {
+            match &o.result {
+                Ok(an) => print_analysis(&an.report)?,
+                Err(e) => outln!("{}: ERROR {e}", o.path.display()),
+            }
+        }
+    }
+    let (results, failed) = split_outcomes(outcomes);
     #[cfg(feature = "rerun")]
     for r in &mut viz {
         for an in &results {
@@ -710,91 +1009,100 @@ fn run_analyze(a: AnalyzeArgs) -> Result<ExitCode> {
         }
     }
     finish_viz(viz)?;
-    if let Some(j) = &a.json {
-        let reports: Vec<&gpsym::report::AnalyzeReport> =
-            results.iter().map(|r| &r.report).collect();
-        if reports.len() == 1 {
-            write_json(j, reports[0])?;
+    let mut code = ExitCode::SUCCESS;
+    if a.models_info.is_some() || a.compare.is_some() {
+        let found = ModelsInfo::from_reports(
+            &results
+                .iter()
+                .map(|r| (r.report.clone(), r.mesh.bounding_box()))
+                .collect::<Vec<_>>(),
+        )?;
+        if let Some(p) = &a.models_info {
+            // The error names the path already.
+            found.write(p)?;
+        }
+        if let Some(p) = &a.compare {
+            code = print_comparison(&found, p)?;
+        }
+    }
+    Ok(report_failures(&failed, files.len()).unwrap_or(code))
+}
+
+/// The human summary of one analysis.
+fn print_analysis(rep: &gpsym::report::AnalyzeReport) -> Result<()> {
+    outln!(
+        "{}: category {} ({}), metric {:?}, diameter {:.2} {}{}",
+        rep.source,
+        rep.category,
+        rep.category_name,
+        rep.gp.metric,
+        rep.diameter,
+        if rep.unit == Unit::Mm { "mm" } else { "m" },
+        if rep.unit_guessed {
+            " (unit guessed from size)"
         } else {
-            write_json(j, &reports)?;
+            ""
         }
-    }
-    if !json_stdout && a.compare.is_none() {
-        for r in &results {
-            let rep = &r.report;
-            println!(
-                "{}: category {} ({}), metric {:?}, diameter {:.2} {}{}",
-                rep.source,
-                rep.category,
-                rep.category_name,
-                rep.gp.metric,
-                rep.diameter,
-                if rep.unit == Unit::Mm { "mm" } else { "m" },
-                if rep.unit_guessed {
-                    " (unit guessed from size)"
-                } else {
-                    ""
-                }
-            );
-            for s in &rep.symmetries {
-                let order = s.order.map_or("∞".to_string(), |n| n.to_string());
-                println!(
-                    "    axis {} order {}{} through {} (residual {:.3})",
-                    fmt_vec(&s.axis),
-                    order,
-                    if s.continuous { " (continuous)" } else { "" },
-                    fmt_vec(&s.point),
-                    s.residual
-                );
-            }
-            let sizes: Vec<usize> = rep.gp.groups.iter().map(|g| g.len()).collect();
-            println!(
-                "    grouped primitives: {} groups, sizes {:?}",
-                sizes.len(),
-                sizes
-            );
-        }
-    }
-    let found = ModelsInfo::from_reports(
-        &results
-            .iter()
-            .map(|r| (r.report.clone(), r.mesh.bounding_box()))
-            .collect::<Vec<_>>(),
     );
-    if let Some(p) = &a.models_info {
-        found
-            .write(p)
-            .with_context(|| format!("writing {}", p.display()))?;
-    }
-    if let Some(p) = &a.compare {
-        let reference = ModelsInfo::load(p)?;
-        let rows = compare(&found, &reference);
-        if rows.is_empty() {
-            bail!("{}: no object ids in common with the inputs", p.display());
-        }
-        println!(
-            "{:>4} {:>8} {:>6} {:>9} {:>7} {:>10} {:>10}  agree",
-            "obj", "ref_cat", "cat", "ref_disc", "disc", "disc_err°", "cont_err°"
+    for s in &rep.symmetries {
+        let order = s.order.map_or("∞".to_string(), |n| n.to_string());
+        outln!(
+            "    axis {} order {}{} through {} (residual {:.3})",
+            fmt_vec(&s.axis),
+            order,
+            if s.continuous { " (continuous)" } else { "" },
+            fmt_vec(&s.point),
+            s.residual
         );
-        let opt = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.2}"));
-        for r in &rows {
-            println!(
-                "{:>4} {:>8} {:>6} {:>9} {:>7} {:>10} {:>10}  {}",
-                r.obj_id,
-                r.reference_category,
-                r.category,
-                r.reference_discrete,
-                r.discrete,
-                opt(r.discrete_error_deg),
-                opt(r.continuous_axis_error_deg),
-                if r.agrees { "yes" } else { "NO" }
-            );
-        }
-        let n_ok = rows.iter().filter(|r| r.agrees).count();
-        println!("agreement: {n_ok}/{}", rows.len());
-        if n_ok != rows.len() {
-            return Ok(ExitCode::from(1));
-        }
     }
-    Ok(ExitCode::SUCCESS)
+    let sizes: Vec<usize> = rep.gp.groups.iter().map(|g| g.len()).collect();
+    outln!(
+        "    grouped primitives: {} groups, sizes {:?}",
+        sizes.len(),
+        sizes
+    );
+    Ok(())
+}
+
+/// The agreement table of `--compare`; exit 1 on any disagreement.
+fn print_comparison(found: &ModelsInfo, reference_path: &Path) -> Result<ExitCode> {
+    let reference = ModelsInfo::load(reference_path)?;
+    let rows = compare(found, &reference);
+    if rows.is_empty() {
+        bail!(
+            "{}: no object ids in common with the inputs",
+            reference_path.display()
+        );
+    }
+    outln!(
+        "{:>4} {:>8} {:>6} {:>9} {:>7} {:>10} {:>10}  agree",
+        "obj",
+        "ref_cat",
+        "cat",
+        "ref_disc",
+        "disc",
+        "disc_err°",
+        "cont_err°"
+    );
+    let opt = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.2}"));
+    for r in &rows {
+        outln!(
+            "{:>4} {:>8} {:>6} {:>9} {:>7} {:>10} {:>10}  {}",
+            r.obj_id,
+            r.reference_category,
+            r.category,
+            r.reference_discrete,
+            r.discrete,
+            opt(r.discrete_error_deg),
+            opt(r.continuous_axis_error_deg),
+            if r.agrees { "yes" } else { "NO" }
+        );
+    }
+    let n_ok = rows.iter().filter(|r| r.agrees).count();
+    outln!("agreement: {n_ok}/{}", rows.len());
+    Ok(if n_ok == rows.len() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
 }

@@ -36,6 +36,28 @@ pub enum MeshProblem {
         /// 0-based vertex index.
         vertex: usize,
     },
+    /// A vertex coordinate is too large for the analysis, which squares lengths (and sums the
+    /// squares): beyond [`MAX_COORDINATE`](crate::mesh::MAX_COORDINATE) they could overflow.
+    #[error("vertex {vertex} has a coordinate of magnitude {value:e}, above the limit 1e100 (gpsym squares and sums lengths, which would overflow f64; rescale the model)")]
+    CoordinateTooLarge {
+        /// 0-based vertex index.
+        vertex: usize,
+        /// The coordinate's magnitude.
+        value: f64,
+    },
+    /// An OBJ face refers to a vertex that does not exist; `index` is the file's own (1-based,
+    /// or negative = relative) index.
+    #[error("line {line}: face {face} refers to vertex {index}, but there are only {n_vertices} vertices (OBJ counts from 1)")]
+    ObjFaceIndexOutOfRange {
+        /// 1-based line number.
+        line: usize,
+        /// 1-based count of the `f` lines up to this one.
+        face: usize,
+        /// The index as the file writes it.
+        index: i64,
+        /// Number of vertices in the file.
+        n_vertices: usize,
+    },
     /// No vertices at all.
     #[error("no vertices")]
     NoVertices,
@@ -73,6 +95,16 @@ pub enum Error {
         path: PathBuf,
         /// What failed.
         message: String,
+    },
+    /// Two inputs would get the same object id in a `models_info.json`.
+    #[error("object id {id} would be given to both {} and {} (ids come from obj_NNNNNN file names, else the 1-based position in the sorted inputs; rename one, or analyse them in separate runs)", first.display(), second.display())]
+    IdCollision {
+        /// The object id.
+        id: u32,
+        /// The file that got it first.
+        first: PathBuf,
+        /// The other file.
+        second: PathBuf,
     },
     /// An option or argument is out of range.
     #[error("invalid option: {0}")]

@@ -15,6 +15,7 @@
 //! - [`landscape`]: a distance over SO(3), greedy descent, minima and their classification.
 //! - [`bop`]: BOP `models_info.json` symmetries.
 //! - [`report`]: the JSON report of `gpsym analyze`.
+//! - [`batch`]: batches that survive a bad file (per-input outcomes, JSON error entries).
 //! - [`render`]: CPU rasteriser for synthetic RGB-D images with instance masks.
 //! - [`data`]: ES6D training crops from BOP scenes, and their augmentation.
 //! - [`synth`]: the synthetic BOP dataset generator of `gpsym synth`.
@@ -23,6 +24,7 @@
 //!   validations, with a blueprint.
 #![warn(missing_docs)]
 
+pub mod batch;
 pub mod bop;
 pub mod data;
 pub mod error;

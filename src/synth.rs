@@ -124,9 +124,30 @@ impl SynthOptions {
         if self.max_objects == 0 || self.images_per_scene == 0 {
             return bad("max objects and images per scene must be ≥ 1".into());
         }
+        // Each object and occluder is placed by rejection sampling and drawn into every pixel
+        // it covers: far more than fit in an image only burns time.
+        if self.max_objects > MAX_PER_IMAGE || self.max_occluders > MAX_PER_IMAGE {
+            return bad(format!(
+                "max objects {} / occluders {} per image: at most {MAX_PER_IMAGE} each (more do not fit in an image)",
+                self.max_objects, self.max_occluders
+            ));
+        }
+        // BOP numbers images with six digits per scene and scenes with six digits.
+        if self.n_images > MAX_IMAGES || self.images_per_scene > MAX_IMAGES {
+            return bad(format!(
+                "{} images ({} per scene): at most {MAX_IMAGES} (BOP's six-digit image and scene ids)",
+                self.n_images, self.images_per_scene
+            ));
+        }
         Ok(())
     }
 }
+
+/// The most objects, and the most occluders, [`synthesize`] places in one image.
+pub const MAX_PER_IMAGE: usize = 100;
+
+/// The most images [`synthesize`] writes in one dataset.
+pub const MAX_IMAGES: usize = 999_999;
 
 /// What [`synthesize`] wrote.
 #[derive(Debug, Clone, PartialEq, Eq)]

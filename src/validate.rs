@@ -3,7 +3,9 @@
 //!
 //! Entry points: [`validate_object`] (one analysed mesh → [`Validation`]),
 //! [`validate_object_on`] with a shared [`SampleSet`] (many objects, one graph), [`LossKind`],
-//! [`sweeps`] (the paper's Fig. 1 curves).
+//! [`sweeps`] (the paper's Fig. 1 curves); the guards a run needs before it starts:
+//! [`check_sample_budget`] (bounds and memory) and [`check_sampling`] (is the sample set fine
+//! enough for the object's symmetries, so that a pass is not vacuous).
 
 use crate::gp::{GpMetric, GroupedPrimitives};
 use crate::landscape::{
@@ -12,7 +14,8 @@ use crate::landscape::{
 use crate::report::Analysed;
 use crate::so3::{covering_radius_deg, super_fibonacci, Neighbours};
 use crate::symmetry::Category;
-use crate::{metric, Result};
+use crate::symmetry::SymmetrySet;
+use crate::{metric, Error, Result};
 use nalgebra::{Point3, Unit, UnitQuaternion, Vector3};
 use std::time::Instant;
 
@@ -287,4 +290,137 @@ pub fn sweeps(
         }
     }
     out
+}
+
+/// The most SO(3) samples a validation takes: the sample set, the landscape and the descent
+/// graph need about [`bytes_per_sample`] each (16 GB at this count with 12 neighbours).
+pub const MAX_SAMPLES: usize = 50_000_000;
+
+/// The fewest SO(3) samples a validation takes (fewer cannot resolve any symmetry).
+pub const MIN_SAMPLES: usize = 100;
+
+/// The most neighbours per sample in the descent graph: beyond this each sample's neighbourhood
+/// spans several covering radii, and descent stops seeing local minima.
+pub const MAX_NEIGHBOURS: usize = 64;
+
+/// Memory per SO(3) sample of a validation, in bytes, with `k` neighbours (an upper estimate:
+/// the rotation, its copy in the landscape, its value, the k-NN lists, descent and k-d tree
+/// bookkeeping).
+pub fn bytes_per_sample(k: usize) -> u64 {
+    160 + 8 * k as u64
+}
+
+/// Checks a validation's sample count and neighbour count before anything is allocated: within
+/// [`MIN_SAMPLES`]…[`MAX_SAMPLES`], 1…[`MAX_NEIGHBOURS`] neighbours, and a memory need
+/// ([`bytes_per_sample`]) within what the system has available. Errors give the limit and why.
+///
+/// # Examples
+///
+/// ```
+/// use gpsym::validate::check_sample_budget;
+/// assert!(check_sample_budget(100_000, 12).is_ok());
+/// assert!(check_sample_budget(10_000_000_000, 12).is_err());
+/// assert!(check_sample_budget(100_000, 0).is_err());
+/// ```
+pub fn check_sample_budget(samples: usize, neighbours: usize) -> Result<()> {
+    if !(MIN_SAMPLES..=MAX_SAMPLES).contains(&samples) {
+        return Err(Error::InvalidOption(format!(
+            "--samples {samples} is outside {MIN_SAMPLES}..={MAX_SAMPLES}: fewer samples resolve no \
+             symmetry, more need over {} GB for the sample set, landscape and descent graph",
+            MAX_SAMPLES as u64 * bytes_per_sample(12) / 1_000_000_000
+        )));
+    }
+    if !(1..=MAX_NEIGHBOURS).contains(&neighbours) {
+        return Err(Error::InvalidOption(format!(
+            "--neighbours {neighbours} is outside 1..={MAX_NEIGHBOURS}: the descent graph needs a \
+             neighbour, and wider neighbourhoods span several covering radii and hide local minima"
+        )));
+    }
+    let need = samples as u64 * bytes_per_sample(neighbours);
+    if let Some(available) = crate::util::available_memory_bytes() {
+        if need > available {
+            return Err(Error::InvalidOption(format!(
+                "--samples {samples} needs about {:.1} GB, but only {:.1} GB of memory is available",
+                need as f64 / 1e9,
+                available as f64 / 1e9
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The smallest angle (radians) between two distinct elements of the discrete part of `set`,
+/// which for a group is the smallest rotation angle of its non-identity elements; π when there
+/// is no other element (an asymmetric object, or a single symmetry circle: the farthest pose is
+/// then a half-turn away); `None` for a spherical set (every pose is correct).
+///
+/// # Examples
+///
+/// ```
+/// use gpsym::symmetry::SymmetrySet;
+/// use nalgebra::{Point3, UnitQuaternion, Vector3};
+/// let mut set = SymmetrySet::trivial(Point3::origin());
+/// assert_eq!(gpsym::validate::symmetry_separation_rad(&set), Some(std::f64::consts::PI));
+/// set.discrete.push(UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 1.0));
+/// assert!((gpsym::validate::symmetry_separation_rad(&set).unwrap() - 1.0).abs() < 1e-12);
+/// ```
+pub fn symmetry_separation_rad(set: &SymmetrySet) -> Option<f64> {
+    if set.spherical {
+        return None;
+    }
+    let smallest = set
+        .discrete
+        .iter()
+        .map(|g| g.angle())
+        .filter(|&a| a > 1e-6)
+        .fold(std::f64::consts::PI, f64::min);
+    Some(smallest)
+}
+
+/// The correctness tolerance (degrees) a validation with `opts` uses on `set`: the override, or
+/// max(2 × covering radius, 3°), as [`validate_landscape`] computes it.
+pub fn tolerance_deg(opts: &ValidationOptions, set: &SampleSet) -> f64 {
+    opts.minima
+        .tolerance_deg
+        .filter(|t| t.is_finite() && *t >= 0.0)
+        .unwrap_or((2.0 * set.covering_radius_deg).max(3.0))
+}
+
+/// Checks that `set` is fine enough to validate `analysed`: the correctness tolerance must be at
+/// most a quarter of the angle between the object's nearest two symmetries
+/// ([`symmetry_separation_rad`]). A coarser set makes every minimum land "within tolerance" of
+/// some symmetry and passes vacuously (a cube on 200 samples, the bowl's ADD-S on 100). The
+/// error names the object, the angles and the sample count that would do.
+pub fn check_sampling(
+    analysed: &Analysed,
+    opts: &ValidationOptions,
+    set: &SampleSet,
+) -> Result<()> {
+    let Some(sep_rad) = symmetry_separation_rad(&analysed.symmetry.set) else {
+        return Ok(());
+    };
+    let sep_deg = sep_rad.to_degrees();
+    let tol_deg = tolerance_deg(opts, set);
+    let max_tol_deg = sep_deg / 4.0;
+    if tol_deg <= max_tol_deg {
+        return Ok(());
+    }
+    // The covering radius falls as n^(-1/3); the tolerance is twice it (above the 3° floor).
+    let cov_needed = max_tol_deg / 2.0;
+    let advice = if opts.minima.tolerance_deg.is_none() && max_tol_deg >= 3.0 {
+        let ratio = set.covering_radius_deg / cov_needed;
+        let n = (set.samples.len() as f64 * ratio.powi(3) * 1.2).ceil();
+        format!("use --samples {n:.0} or more")
+    } else {
+        "no sample count helps at the 3° tolerance floor".to_string()
+    };
+    Err(Error::InvalidOption(format!(
+        "{}: {} samples are too coarse to validate it: the correctness tolerance is {tol_deg:.1}° \
+         (covering radius {:.1}°), but its nearest symmetries are {sep_deg:.1}° apart, and a \
+         tolerance above a quarter of that ({max_tol_deg:.1}°) would call wrong minima correct; \
+         {advice} (or --allow-coarse to run anyway)",
+        analysed.report.source,
+        set.samples.len(),
+        set.covering_radius_deg,
+    )))
 }

@@ -77,15 +77,26 @@ impl ModelsInfo {
 
     /// Builds the file from analysis reports, with ids from the file names (`obj_NNNNNN`) or,
     /// failing that, 1-based positions in the (sorted) input order. Lengths are converted to mm.
+    /// Two inputs with the same id (two `obj_000001.ply` in different folders, or a position
+    /// that equals another file's `obj_` number) are an [`Error::IdCollision`] naming both: an
+    /// entry is never dropped silently.
     pub fn from_reports(
         reports: &[(
             AnalyzeReport,
             (nalgebra::Point3<f64>, nalgebra::Point3<f64>),
         )],
-    ) -> ModelsInfo {
+    ) -> Result<ModelsInfo> {
         let mut objects = BTreeMap::new();
+        let mut owner: BTreeMap<u32, &str> = BTreeMap::new();
         for (i, (r, (lo, hi))) in reports.iter().enumerate() {
             let id = object_id(Path::new(&r.source)).unwrap_or(i as u32 + 1);
+            if let Some(first) = owner.insert(id, &r.source) {
+                return Err(Error::IdCollision {
+                    id,
+                    first: first.into(),
+                    second: r.source.clone().into(),
+                });
+            }
             let s = r.unit.to_mm();
             let disc: Vec<Vec<f64>> = r
                 .bop
@@ -109,7 +120,7 @@ impl ModelsInfo {
                 },
             );
         }
-        ModelsInfo { objects }
+        Ok(ModelsInfo { objects })
     }
 
     /// The JSON text (keys as strings, sorted by id).

@@ -6,7 +6,8 @@
 //! - [`Mesh::sample_surface`]: deterministic area-weighted surface samples (vertices for point clouds).
 //! - [`Mesh::centroid`], [`Mesh::diameter`], [`Mesh::principal_axes`]: the shape quantities the
 //!   symmetry analysis works from.
-//! - [`find_meshes`]: every mesh file under a directory, recursively, in sorted order.
+//! - [`find_meshes`], [`scan_meshes`]: every mesh file under a directory, recursively, in sorted
+//!   order, each file once (symlink loops are safe), non-regular files skipped and listed.
 
 mod geometry;
 mod obj;
@@ -20,6 +21,10 @@ use crate::error::MeshProblem;
 use crate::{Error, Result};
 use nalgebra::{Point3, Vector3};
 use std::path::{Path, PathBuf};
+
+/// The largest coordinate magnitude a mesh may have: the analysis squares and sums lengths,
+/// and (1e100)² summed over any realistic number of points stays far below f64's 1.8e308.
+pub const MAX_COORDINATE: f64 = 1e100;
 
 /// A triangle mesh, or a point cloud when `faces` is empty.
 #[derive(Debug, Clone, PartialEq)]
@@ -83,6 +88,7 @@ impl Mesh {
         let path = path.as_ref();
         let format = Format::from_path(path)
             .ok_or_else(|| Error::mesh(path, MeshProblem::UnsupportedFormat))?;
+        check_regular_file(path)?;
         let mesh = match format {
             Format::Obj => obj::read_obj(path)?,
             Format::Ply | Format::Pcd => {
@@ -126,6 +132,12 @@ impl Mesh {
             .position(|v| !v.coords.iter().all(|c| c.is_finite()))
         {
             return fail(MeshProblem::NonFinite { vertex });
+        }
+        if let Some((vertex, value)) = self.vertices.iter().enumerate().find_map(|(i, v)| {
+            let m = v.coords.amax();
+            (m > MAX_COORDINATE).then_some((i, m))
+        }) {
+            return fail(MeshProblem::CoordinateTooLarge { vertex, value });
         }
         let n = self.vertices.len();
         for (face, f) in self.faces.iter().enumerate() {
@@ -183,38 +195,182 @@ impl Mesh {
     }
 }
 
-/// Every mesh file (`.ply`, `.obj`, `.pcd`) under `path`, recursively, sorted; `path` itself
-/// when it is a file. Errors name the path when it does not exist or holds no mesh.
-pub fn find_meshes(path: &Path) -> Result<Vec<PathBuf>> {
-    let meta = std::fs::metadata(path).map_err(|e| Error::File {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
-    if meta.is_file() {
-        return Ok(vec![path.to_path_buf()]);
-    }
-    let mut out = Vec::new();
-    let mut stack = vec![path.to_path_buf()];
-    while let Some(dir) = stack.pop() {
-        let entries = std::fs::read_dir(&dir).map_err(|e| Error::File {
-            path: dir.clone(),
-            message: e.to_string(),
-        })?;
-        for entry in entries.flatten() {
-            let p = entry.path();
-            if p.is_dir() {
-                stack.push(p);
-            } else if Format::from_path(&p).is_some() {
-                out.push(p);
-            }
+/// A path that is neither a regular file nor a directory (a FIFO, a socket, a device, a
+/// dangling symlink), as a walk met it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SkippedPath {
+    /// The path.
+    pub path: PathBuf,
+    /// What it is ("a FIFO", "a dangling symlink", ...).
+    pub what: String,
+}
+
+/// The outcome of [`scan_meshes`]: the mesh files found, and what was skipped.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct MeshScan {
+    /// Mesh files, sorted, each real file once (the first of its names in sorted order).
+    pub files: Vec<PathBuf>,
+    /// Entries with a mesh extension that are not regular files, sorted: never opened (a FIFO
+    /// would block `open()` forever).
+    pub skipped: Vec<SkippedPath>,
+}
+
+/// What a non-regular, non-directory file type is, in words.
+fn kind_of(ft: &std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if ft.is_fifo() {
+            return "a FIFO";
+        }
+        if ft.is_socket() {
+            return "a socket";
+        }
+        if ft.is_char_device() {
+            return "a character device";
+        }
+        if ft.is_block_device() {
+            return "a block device";
         }
     }
-    out.sort();
-    if out.is_empty() {
-        return Err(Error::File {
-            path: path.to_path_buf(),
-            message: "no mesh files (.ply, .obj, .pcd) found in this directory".into(),
-        });
+    if ft.is_symlink() {
+        return "a dangling symlink";
     }
-    Ok(out)
+    "not a regular file"
+}
+
+/// Checks that `path` is a regular file before it is opened (opening a FIFO blocks).
+pub(crate) fn check_regular_file(path: &Path) -> Result<()> {
+    let meta =
+        std::fs::metadata(path).map_err(|e| Error::mesh(path, MeshProblem::Io(e.to_string())))?;
+    if meta.is_file() {
+        return Ok(());
+    }
+    let what = if meta.is_dir() {
+        "a directory"
+    } else {
+        kind_of(&meta.file_type())
+    };
+    Err(Error::mesh(
+        path,
+        MeshProblem::Io(format!("{what}, not a regular file")),
+    ))
+}
+
+/// Every mesh file (`.ply`, `.obj`, `.pcd`) under `path`, recursively, sorted; `path` itself
+/// when it is a file ([`scan_meshes`] without the list of skipped entries).
+pub fn find_meshes(path: &Path) -> Result<Vec<PathBuf>> {
+    scan_meshes(&[path.to_path_buf()]).map(|s| s.files)
+}
+
+/// Every mesh file under `paths` (files are taken as they are, directories searched
+/// recursively), sorted, each real file once. The walk follows symlinks but enters each
+/// directory once (a visited set of canonical paths: a link to `.` or `..` neither repeats nor
+/// loops), and never opens an entry that is not a regular file: those with a mesh extension are
+/// listed in [`MeshScan::skipped`]. Errors name the path when it does not exist, is neither a
+/// file nor a directory (a FIFO), or a directory holds no mesh.
+///
+/// # Examples
+///
+/// ```
+/// let dir = tempfile::tempdir().unwrap();
+/// std::fs::write(dir.path().join("a.ply"), "ply").unwrap();
+/// std::os::unix::fs::symlink(".", dir.path().join("self")).unwrap();
+/// let scan = gpsym::mesh::scan_meshes(&[dir.path().to_path_buf()]).unwrap();
+/// assert_eq!(scan.files, vec![dir.path().join("a.ply")]);
+/// ```
+pub fn scan_meshes(paths: &[PathBuf]) -> Result<MeshScan> {
+    let mut scan = MeshScan::default();
+    let mut visited_dirs = std::collections::HashSet::new();
+    let mut seen_files = std::collections::HashSet::new();
+    for path in paths {
+        let file_err = |message: String| Error::File {
+            path: path.to_path_buf(),
+            message,
+        };
+        let meta = std::fs::metadata(path).map_err(|e| file_err(e.to_string()))?;
+        if meta.is_file() {
+            let real = std::fs::canonicalize(path).map_err(|e| file_err(e.to_string()))?;
+            if seen_files.insert(real) {
+                scan.files.push(path.to_path_buf());
+            }
+            continue;
+        }
+        if !meta.is_dir() {
+            return Err(file_err(format!(
+                "{}: neither a mesh file nor a directory",
+                kind_of(&meta.file_type())
+            )));
+        }
+        let real = std::fs::canonicalize(path).map_err(|e| file_err(e.to_string()))?;
+        if visited_dirs.contains(&real) {
+            continue; // given twice, or inside a directory given before
+        }
+        let found = walk_dir(path, &mut visited_dirs, &mut seen_files, &mut scan)?;
+        if found == 0 {
+            return Err(file_err(
+                "no mesh files (.ply, .obj, .pcd) found in this directory".into(),
+            ));
+        }
+    }
+    scan.files.sort();
+    scan.skipped.sort_by(|a, b| a.path.cmp(&b.path));
+    Ok(scan)
+}
+
+/// Depth-first walk of `root` in sorted order (so which name a file reached twice keeps does
+/// not depend on the order the file system lists entries in). Returns the number of regular
+/// mesh files met, repeats included.
+fn walk_dir(
+    root: &Path,
+    visited_dirs: &mut std::collections::HashSet<PathBuf>,
+    seen_files: &mut std::collections::HashSet<PathBuf>,
+    scan: &mut MeshScan,
+) -> Result<usize> {
+    let mut found = 0;
+    let io_err = |path: &Path, e: std::io::Error| Error::File {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    let mut stack = vec![root.to_path_buf()];
+    while let Some(dir) = stack.pop() {
+        let real = std::fs::canonicalize(&dir).map_err(|e| io_err(&dir, e))?;
+        if !visited_dirs.insert(real) {
+            continue;
+        }
+        let mut entries: Vec<PathBuf> = std::fs::read_dir(&dir)
+            .map_err(|e| io_err(&dir, e))?
+            .map(|e| e.map(|e| e.path()))
+            .collect::<std::io::Result<_>>()
+            .map_err(|e| io_err(&dir, e))?;
+        entries.sort();
+        let mut subdirs = Vec::new();
+        for p in entries {
+            // Follows symlinks; a dangling one has no target to stat.
+            let ft = match std::fs::metadata(&p) {
+                Ok(m) => m.file_type(),
+                Err(_) => std::fs::symlink_metadata(&p)
+                    .map_err(|e| io_err(&p, e))?
+                    .file_type(),
+            };
+            if ft.is_dir() {
+                subdirs.push(p);
+            } else if Format::from_path(&p).is_none() {
+                continue;
+            } else if ft.is_file() {
+                found += 1;
+                let real = std::fs::canonicalize(&p).map_err(|e| io_err(&p, e))?;
+                if seen_files.insert(real) {
+                    scan.files.push(p);
+                }
+            } else {
+                scan.skipped.push(SkippedPath {
+                    path: p,
+                    what: kind_of(&ft).to_string(),
+                });
+            }
+        }
+        stack.extend(subdirs.into_iter().rev());
+    }
+    Ok(found)
 }

@@ -5,8 +5,9 @@
 //! overflow. All objects / groups are merged into one mesh; polygons are fan-triangulated;
 //! points and lines are ignored. Material libraries are never opened: meshes need no
 //! materials, and datasets often ship OBJs whose `.mtl` or textures are missing. An OBJ with
-//! vertices but no faces is a point cloud. In [`MeshProblem::FaceIndexOutOfRange`], `face`
-//! counts the file's `f` lines and `index` is the 0-based (resolved) vertex index.
+//! vertices but no faces is a point cloud. Errors quote the file's own numbers: in
+//! [`MeshProblem::ObjFaceIndexOutOfRange`], the line, the 1-based count of `f` lines and the
+//! vertex index as written.
 
 use super::Mesh;
 use crate::error::MeshProblem;
@@ -207,9 +208,11 @@ fn scan(text: &str) -> Result<(), MeshProblem> {
                             continue;
                         }
                         if k == 0 && key == "f" {
-                            return Err(MeshProblem::FaceIndexOutOfRange {
-                                face,
-                                index,
+                            // The file's own index, not the resolved 0-based one.
+                            return Err(MeshProblem::ObjFaceIndexOutOfRange {
+                                line: i + 1,
+                                face: face + 1,
+                                index: x,
                                 n_vertices: totals[0],
                             });
                         }

@@ -11,8 +11,8 @@
 //! - [`expected_rotation_vectors`]: the symmetry set as points in the rotation-vector ball;
 //! - [`viridis`]: the colormap.
 //!
-//! Every PNG is written atomically: it is drawn into a temporary file in the target directory,
-//! then renamed over the target.
+//! Every PNG is drawn in memory and written with [`crate::util::write_atomic`]: atomically
+//! for regular files, never replacing what is not one.
 
 mod colormap;
 mod sweep;
@@ -26,7 +26,7 @@ pub use validation::{
     expected_rotation_vectors, plot_validation, plot_validation_report, ValidationPlot,
 };
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use plotters::coord::Shift;
 use plotters::prelude::{BitMapBackend, DrawingArea, IntoDrawingArea};
@@ -36,8 +36,9 @@ use crate::{Error, Result};
 /// Boxed drawing error of the plotting closures.
 type DrawResult = std::result::Result<(), Box<dyn std::error::Error>>;
 
-/// Draws a `size` PNG with `draw` into a temporary file next to `path`, then renames it to
-/// `path`.
+/// Draws a `size` PNG with `draw` in memory, encodes it and writes it with
+/// [`write_atomic`](crate::util::write_atomic) (atomic for regular files, written through to
+/// devices and FIFOs, never replacing a non-file).
 fn render_png<F>(path: &Path, size: (u32, u32), draw: F) -> Result<()>
 where
     F: FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> DrawResult,
@@ -46,29 +47,24 @@ where
         path: path.to_path_buf(),
         message,
     };
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    std::fs::create_dir_all(&dir).map_err(|e| err(e.to_string()))?;
-    let stem = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "plot".to_string());
-    // The extension must stay .png: the bitmap encoder picks the format from it.
-    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-    let serial = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let tmp = dir.join(format!(".{stem}.tmp-{}-{serial}.png", std::process::id()));
-    let drawn = {
-        let root = BitMapBackend::new(&tmp, size).into_drawing_area();
-        draw(&root).and_then(|_| root.present().map_err(|e| e.into()))
-    };
-    if let Err(e) = drawn {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(err(e.to_string()));
+    let (w, h) = (size.0 as usize, size.1 as usize);
+    let mut rgb = vec![0u8; w * h * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
+        draw(&root)
+            .and_then(|_| root.present().map_err(|e| e.into()))
+            .map_err(|e| err(e.to_string()))?;
     }
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        err(e.to_string())
-    })
+    let mut png_bytes = Vec::with_capacity(rgb.len() / 4 + 1024);
+    {
+        let mut enc = png::Encoder::new(&mut png_bytes, size.0, size.1);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut writer = enc.write_header().map_err(|e| err(e.to_string()))?;
+        writer
+            .write_image_data(&rgb)
+            .map_err(|e| err(e.to_string()))?;
+        writer.finish().map_err(|e| err(e.to_string()))?;
+    }
+    crate::util::write_atomic(path, &png_bytes)
 }

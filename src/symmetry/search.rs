@@ -183,6 +183,13 @@ impl FailureWatch {
 /// Probe points between two checks of a [`FailureWatch`].
 const WATCH_EVERY: usize = 250;
 
+/// The default [`AnalysisOptions::max_order`].
+pub const DEFAULT_MAX_ORDER: u32 = 24;
+
+/// The largest [`AnalysisOptions::max_order`] accepted: [`close_group`] holds at most 240
+/// elements, the dihedral group D₁₂₀.
+pub const MAX_ORDER_LIMIT: u32 = 120;
+
 /// Options of [`analyze`].
 #[derive(Debug, Clone)]
 pub struct AnalysisOptions {
@@ -209,7 +216,7 @@ impl Default for AnalysisOptions {
     fn default() -> Self {
         AnalysisOptions {
             rho: 6,
-            max_order: 24,
+            max_order: DEFAULT_MAX_ORDER,
             n_target: 100_000,
             n_probe: 4000,
             seed: 7,
@@ -271,6 +278,13 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
         return Err(Error::InvalidOption(
             "max_order must be ≥ 2 and rho ≥ 1".into(),
         ));
+    }
+    if opts.max_order > MAX_ORDER_LIMIT {
+        return Err(Error::InvalidOption(format!(
+            "max_order {} is above the limit {MAX_ORDER_LIMIT}: the group closure holds at most \
+             240 rotations (the dihedral group of order {MAX_ORDER_LIMIT}), and orders above ρ count as continuous anyway",
+            opts.max_order
+        )));
     }
     let (centroid, centroid_kind) = mesh.centroid();
     let diameter = mesh.diameter();
@@ -342,7 +356,7 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
     } else {
         detections
     };
-    Ok(ctx.assemble(mesh, centroid, centroid_kind, diameter, detections))
+    ctx.assemble(mesh, centroid, centroid_kind, diameter, detections)
 }
 
 struct Ctx<'a> {
@@ -849,12 +863,12 @@ impl Ctx<'_> {
 
     fn assemble(
         &self,
-        _mesh: &Mesh,
+        mesh: &Mesh,
         centroid: Point3<f64>,
         centroid_kind: crate::mesh::CentroidKind,
         diameter: f64,
         detections: Vec<Detection>,
-    ) -> SymmetryAnalysis {
+    ) -> Result<SymmetryAnalysis> {
         let rho = self.opts.rho;
         let to_point = |d: &Detection| centroid + d.line.offset * diameter;
         let mut continuous_line = detections.iter().find(|d| d.order.is_none()).cloned();
@@ -900,6 +914,8 @@ impl Ctx<'_> {
                     .then(a.residual.total_cmp(&b.residual))
             });
             let mut gens: Vec<Detection> = Vec::new();
+            // The highest order of a verified closure that only the order limit rejected.
+            let mut beyond_limit: Option<u32> = None;
             for d in order {
                 let Some(n) = d.order else { continue };
                 let g = UnitQuaternion::from_axis_angle(&d.line.dir, TAU / n as f64);
@@ -920,13 +936,31 @@ impl Ctx<'_> {
                     Vector3::zeros()
                 };
                 if let Some(closed) = close_group(&generators, 240) {
-                    if is_point_group(&closed, self.opts.max_order)
+                    // Orders up to the default limit are checked even below a lower
+                    // `max_order`: a verified group the limit cuts would be reported as a
+                    // smaller, inconsistent one (a cube with max_order 2 as one 2-fold axis).
+                    let limit = self.opts.max_order.max(DEFAULT_MAX_ORDER);
+                    if is_point_group(&closed, limit)
                         && closed[1..].par_iter().all(|r| self.passes(r, &offset))
                     {
-                        group = closed;
-                        gens.push(d);
+                        let highest = highest_order(&closed);
+                        if highest > self.opts.max_order {
+                            beyond_limit = beyond_limit.max(Some(highest));
+                        } else {
+                            group = closed;
+                            gens.push(d);
+                        }
                     }
                 }
+            }
+            if let Some(n) = beyond_limit {
+                return Err(Error::Analysis(format!(
+                    "{}: its symmetry group has a rotation of order {n}, above max_order {} \
+                     (the symmetries found up to that order close into it, and a group cut at \
+                     the limit would be inconsistent); raise --max-order to at least {n}",
+                    mesh.source.display(),
+                    self.opts.max_order
+                )));
             }
             axes = axes_of_group(&group, rho)
                 .into_iter()
@@ -998,7 +1032,7 @@ impl Ctx<'_> {
             },
         };
         let _ = flips;
-        SymmetryAnalysis {
+        Ok(SymmetryAnalysis {
             centroid,
             centroid_kind,
             diameter,
@@ -1007,7 +1041,7 @@ impl Ctx<'_> {
             set,
             group,
             noise_floor: self.test.noise_floor,
-        }
+        })
     }
 }
 
@@ -1075,6 +1109,15 @@ fn axes_of_group(group: &[UnitQuaternion<f64>], _rho: u32) -> Vec<(Unit<Vector3<
         }
     }
     lines
+}
+
+/// The highest order of any rotation axis of a finite group (1 for the trivial group).
+fn highest_order(group: &[UnitQuaternion<f64>]) -> u32 {
+    axes_of_group(group, 0)
+        .iter()
+        .map(|l| l.1)
+        .max()
+        .unwrap_or(1)
 }
 
 /// True when `group` has the structure of a finite rotation group: C_n or D_n (one axis of order

@@ -27,7 +27,8 @@ fn tless_all_30_agree_with_bop_models_info() {
             .iter()
             .map(|r| (r.report.clone(), r.mesh.bounding_box()))
             .collect::<Vec<_>>(),
-    );
+    )
+    .expect("distinct object ids");
     let reference = ModelsInfo::load(&dir.join("models_info.json")).expect("models_info");
     let rows = compare(&found, &reference);
     assert_eq!(rows.len(), 30);

@@ -8,6 +8,8 @@ mod common;
 mod analyze_real;
 mod analyze_toys;
 mod cat2_gp;
+mod fuzz_parsers;
+mod hostile;
 mod mesh_io;
 mod render_synth;
 #[cfg(feature = "train")]

@@ -65,7 +65,10 @@ fn is_malformed(p: &MeshProblem) -> bool {
     matches!(p, MeshProblem::Malformed(_))
 }
 fn is_out_of_range(p: &MeshProblem) -> bool {
-    matches!(p, MeshProblem::FaceIndexOutOfRange { .. })
+    matches!(
+        p,
+        MeshProblem::FaceIndexOutOfRange { .. } | MeshProblem::ObjFaceIndexOutOfRange { .. }
+    )
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1164,13 +1167,14 @@ fn obj_errors() {
         "range.obj",
         format!("{cube_v}f 1 2 3\nf 1 2 9\n"),
         is_out_of_range,
-        "face 1 refers to vertex 8, but there are only 8 vertices",
+        "line 10: face 2 refers to vertex 9, but there are only 8 vertices",
     );
     assert_eq!(
         p,
-        MeshProblem::FaceIndexOutOfRange {
-            face: 1,
-            index: 8,
+        MeshProblem::ObjFaceIndexOutOfRange {
+            line: 10,
+            face: 2,
+            index: 9,
             n_vertices: 8
         }
     );
@@ -1178,7 +1182,7 @@ fn obj_errors() {
         "neg.obj",
         format!("{cube_v}f -9 1 2\n"),
         is_out_of_range,
-        "face 0 refers to vertex -1",
+        "line 9: face 1 refers to vertex -9, but there are only 8 vertices",
     );
     expect_failure(
         "zero.obj",
