@@ -52,7 +52,13 @@ fn target_of(path: &Path) -> Result<Target> {
     }
     let link = match std::fs::symlink_metadata(path) {
         Ok(m) => m,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+        // A new path; under a file (NotADirectory) the parent check below says so clearly.
+        Err(e)
+            if matches!(
+                e.kind(),
+                std::io::ErrorKind::NotFound | std::io::ErrorKind::NotADirectory
+            ) =>
+        {
             return Ok(Target::Replace(path.to_path_buf()))
         }
         Err(e) => return Err(write_error(path, e.to_string())),

@@ -195,6 +195,7 @@ fn fuzz_seeds_parse_unedited() {
         });
         std::fs::write(&path, &bytes).expect("write");
         let m = Mesh::load(&path).unwrap_or_else(|e| panic!("seed {format:?}: {e}"));
-        assert_eq!(m.vertices.len(), 8, "{format:?}");
+        let expected = shapes::cuboid(2.0, 3.0, 4.0, 1).vertices.len();
+        assert_eq!(m.vertices.len(), expected, "{format:?}");
     }
 }
