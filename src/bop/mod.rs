@@ -48,6 +48,9 @@ pub struct ModelsInfo {
     pub objects: BTreeMap<u32, ObjectInfo>,
 }
 
+/// An axis-aligned bounding box: (minimum corner, maximum corner), mesh unit.
+pub type BoundingBox = (nalgebra::Point3<f64>, nalgebra::Point3<f64>);
+
 /// The BOP object id of a model file: the number in `obj_000012.ply`, else `None`.
 pub fn object_id(path: &Path) -> Option<u32> {
     let stem = path.file_stem()?.to_str()?;
@@ -80,12 +83,7 @@ impl ModelsInfo {
     /// Two inputs with the same id (two `obj_000001.ply` in different folders, or a position
     /// that equals another file's `obj_` number) are an [`Error::IdCollision`] naming both: an
     /// entry is never dropped silently.
-    pub fn from_reports(
-        reports: &[(
-            AnalyzeReport,
-            (nalgebra::Point3<f64>, nalgebra::Point3<f64>),
-        )],
-    ) -> Result<ModelsInfo> {
+    pub fn from_reports(reports: &[(AnalyzeReport, BoundingBox)]) -> Result<ModelsInfo> {
         let mut objects = BTreeMap::new();
         let mut owner: BTreeMap<u32, &str> = BTreeMap::new();
         for (i, (r, (lo, hi))) in reports.iter().enumerate() {

@@ -288,7 +288,7 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
     }
     let (centroid, centroid_kind) = mesh.centroid();
     let diameter = mesh.diameter();
-    if !(diameter > 0.0) {
+    if !(diameter.is_finite() && diameter > 0.0) {
         return Err(Error::mesh(
             &mesh.source,
             crate::error::MeshProblem::ZeroExtent,

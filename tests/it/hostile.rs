@@ -272,7 +272,7 @@ fn fifo_given_as_input_path_gets_a_clear_message_not_not_a_directory() {
     let dir = TempDir::new().expect("tempdir");
     let fifo = dir.path().join("in.ply");
     mkfifo(&fifo);
-    let err = scan_meshes(&[fifo.clone()]).expect_err("a FIFO");
+    let err = scan_meshes(std::slice::from_ref(&fifo)).expect_err("a FIFO");
     let text = err.to_string();
     assert!(text.contains("a FIFO") && text.contains("in.ply"), "{text}");
     assert!(!text.contains("Not a directory"), "{text}");
