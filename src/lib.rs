@@ -21,7 +21,9 @@
 //! - `train` (feature `train`, GPUs with `wgpu`): the XYZNet trainer, its losses and evaluation.
 //! - `viz` (feature `rerun`): rerun recordings (`.rrd` or a live viewer) of analyses and
 //!   validations, with a blueprint.
-#![warn(missing_docs)]
+#![deny(missing_docs)]
+// Library code returns errors; unit tests (cfg(test)) may unwrap.
+#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
 
 pub mod bop;
 pub mod data;

@@ -53,3 +53,31 @@ pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path, what: &str) -> Res
         message: format!("{what}: {e}"),
     })
 }
+
+/// A value for a human: tick labels, colour bars, report lines. It shows three significant
+/// digits of `span` (the range the labels cover; the value itself when `span` is 0), and
+/// switches to scientific notation below 10⁻³ or from 10⁶, so that a landscape whose values are
+/// all about 10⁻⁷ does not read "0.000 … 0.000".
+///
+/// ```
+/// use gpsym::util::format_value;
+/// assert_eq!(format_value(12.3456, 40.0), "12.3");
+/// assert_eq!(format_value(0.5, 1.0), "0.50");
+/// assert_eq!(format_value(3.2e-7, 1e-7), "3.20e-7");
+/// assert_eq!(format_value(0.0, 0.0), "0");
+/// ```
+pub fn format_value(value: f64, span: f64) -> String {
+    let scale = if span.is_finite() && span > 0.0 {
+        span
+    } else {
+        value.abs()
+    };
+    if !value.is_finite() || scale == 0.0 {
+        return format!("{value}");
+    }
+    if !(1e-3..1e6).contains(&scale) {
+        return format!("{value:.2e}");
+    }
+    let decimals = (2.0 - scale.log10().floor()).clamp(0.0, 6.0) as usize;
+    format!("{value:.decimals$}")
+}

@@ -230,6 +230,19 @@ pub fn validate_object_on(
     })
 }
 
+/// An axis direction for a legend: "+z" or "−x" within 0.5° of a model axis, else its
+/// components, "(0.58, 0.58, 0.58)". Distinguishes a cube's three 4-fold axes.
+fn direction_label(axis: &Unit<Vector3<f64>>) -> String {
+    let aligned = (0.5f64).to_radians().cos();
+    for (i, name) in ["x", "y", "z"].iter().enumerate() {
+        let c = axis[i];
+        if c.abs() >= aligned {
+            return format!("{}{name}", if c > 0.0 { "+" } else { "−" });
+        }
+    }
+    format!("({:.2}, {:.2}, {:.2})", axis.x, axis.y, axis.z)
+}
+
 /// The paper's Fig. 1: A(M)GPD and ADD-S against the rotation angle (0–360°) about each
 /// symmetry axis (at most three; principal axes for asymmetric and spherical objects), and for
 /// a single axis (categories 1 and 2) also about an axis perpendicular to it. Labels name the
@@ -250,7 +263,7 @@ pub fn sweeps(
             pa.axes
                 .iter()
                 .enumerate()
-                .map(|(i, a)| (format!("principal axis {i}"), *a))
+                .map(|(i, a)| (format!("principal axis {i} {}", direction_label(a)), *a))
                 .collect()
         } else {
             let mut axes: Vec<(String, Unit<Vector3<f64>>)> = analysed
@@ -259,8 +272,12 @@ pub fn sweeps(
                 .iter()
                 .take(3)
                 .map(|a| {
-                    let order = a.order.map_or("∞".to_string(), |n| n.to_string());
-                    (format!("axis order {order}"), a.axis)
+                    let order = match (a.continuous, a.order) {
+                        (_, None) => "C∞".to_string(),
+                        (true, Some(n)) => format!("C∞ (C{n})"),
+                        (false, Some(n)) => format!("C{n}"),
+                    };
+                    (format!("{order} axis {}", direction_label(&a.axis)), a.axis)
                 })
                 .collect();
             // A single axis: also turn the object over, about a perpendicular axis. That is
@@ -271,7 +288,7 @@ pub fn sweeps(
             ) {
                 if let Some(a) = analysed.symmetry.axes.first() {
                     let (p, _) = crate::symmetry::refine::perpendicular_basis(&a.axis);
-                    axes.push(("a perpendicular axis".to_string(), p));
+                    axes.push((format!("perpendicular axis {}", direction_label(&p)), p));
                 }
             }
             axes

@@ -122,6 +122,35 @@ pub struct ValidateReport {
     pub value_max: f64,
 }
 
+impl ValidateReport {
+    /// The minima in words, with the plural right and each kind named: "24 point minima (33 in
+    /// the ball)", "1 circle of minima", "1 circle of minima and 2 point minima (3 in the
+    /// ball)", "minimum everywhere (a flat landscape)". A continuous object's minima are
+    /// circles, which the paper's in-the-ball count of point minima leaves out.
+    pub fn minima_summary(&self) -> String {
+        let count = |k: MinimumKind| self.minima.iter().filter(|m| m.kind == k).count();
+        let (points, circles) = (count(MinimumKind::Point), count(MinimumKind::Circle));
+        if count(MinimumKind::Everywhere) > 0 {
+            return "minimum everywhere (a flat landscape)".to_string();
+        }
+        let plural =
+            |n: usize, one: &str, many: &str| format!("{n} {}", if n == 1 { one } else { many });
+        let point_text = format!(
+            "{} ({} in the ball)",
+            plural(points, "point minimum", "point minima"),
+            self.minima_in_ball
+        );
+        match (circles, points) {
+            (0, _) => point_text,
+            (c, 0) => plural(c, "circle of minima", "circles of minima"),
+            (c, _) => format!(
+                "{} and {point_text}",
+                plural(c, "circle of minima", "circles of minima")
+            ),
+        }
+    }
+}
+
 /// Descriptive fields of a report.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReportMeta {

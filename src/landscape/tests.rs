@@ -170,6 +170,7 @@ fn cube_agpd_has_33_minima_in_the_ball() {
         let info = summary(&r);
         assert_eq!(r.point_minima, 24, "n = {n}: {info}");
         assert_eq!(r.minima_in_ball, 33, "n = {n}: {info}");
+        assert_eq!(r.minima_summary(), "24 point minima (33 in the ball)");
         assert_eq!(r.incorrect_minima, 0, "n = {n}: {info}");
         assert!(r.missed_symmetries.is_empty(), "n = {n}: {info}");
         assert!(r.valid);
@@ -414,6 +415,8 @@ fn continuous_axis_gives_one_circle() {
     assert_eq!(r.minima[0].circle_axis, Some([0.0, 0.0, 1.0]));
     assert!(r.missed_symmetries.is_empty());
     assert_eq!(r.minima_in_ball, 0);
+    // Not "1 minima (0 in the ball)", which read as no minimum at all.
+    assert_eq!(r.minima_summary(), "1 circle of minima");
     assert!(r.valid);
     // Every sample descends onto the circle.
     assert_eq!(r.minima[0].basin_samples, 50_000, "{info}");

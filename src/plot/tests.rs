@@ -193,7 +193,7 @@ fn sweep_png_is_written() {
         "square pyramid: distance vs rotation about x",
     )
     .expect("plot");
-    let len = check_png(&path, (1200, 700));
+    let len = check_png(&path, (1500, 700));
     assert!(len > 20_000, "non-trivial PNG: {len} bytes");
     if let Some(k) = std::env::var_os("GPSYM_PLOT_DIR") {
         let _ = std::fs::copy(&path, Path::new(&k).join("sweep.png"));

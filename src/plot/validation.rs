@@ -118,13 +118,12 @@ pub fn plot_validation_report(
         )
     };
     let title = format!(
-        "{} — category {}, {}, {} samples: {} minima ({} in the ball), {}",
+        "{} — category {}, {}, {} samples: {}, {}",
         report.source,
         report.category,
         metric,
         report.samples,
-        report.minima.len(),
-        report.minima_in_ball,
+        report.minima_summary(),
         verdict
     );
     plot_validation(
@@ -389,7 +388,10 @@ fn draw_landscape_panel(
     ))?;
     let style = TextStyle::from((FONT, 14).into_font()).color(&BLACK);
     let (lo_s, hi_s) = if lo.is_finite() {
-        (format!("{lo:.3}"), format!("{hi:.3}"))
+        (
+            crate::util::format_value(lo, hi - lo),
+            crate::util::format_value(hi, hi - lo),
+        )
     } else {
         ("–".to_string(), "–".to_string())
     };

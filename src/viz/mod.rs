@@ -198,17 +198,23 @@ fn palette(i: usize) -> Color {
     rgb(P[i % P.len()])
 }
 
-/// An entity-path-safe version of a name: ASCII alphanumerics, `-` and `_` kept, anything else
-/// becomes `_` (runs collapsed, ends trimmed); empty → `"object"`.
+/// An entity-path-safe version of a name: ASCII alphanumerics, `-` and `_` kept, `∞` spelled
+/// `inf`, the minus sign `−` written `-`, anything else becomes `_` (runs collapsed, ends
+/// trimmed); empty → `"object"`.
 ///
 /// ```
 /// assert_eq!(gpsym::viz::entity_name("obj 01 (AGPD)"), "obj_01_AGPD");
+/// assert_eq!(gpsym::viz::entity_name("AGPD about C∞ axis −z"), "AGPD_about_Cinf_axis_-z");
 /// assert_eq!(gpsym::viz::entity_name("///"), "object");
 /// ```
 pub fn entity_name(name: &str) -> String {
     let mut out = String::with_capacity(name.len());
     for ch in name.chars() {
-        if ch.is_ascii_alphanumeric() || ch == '-' || ch == '_' {
+        if ch == '∞' {
+            out.push_str("inf");
+        } else if ch == '−' {
+            out.push('-');
+        } else if ch.is_ascii_alphanumeric() || ch == '-' || ch == '_' {
             out.push(ch);
         } else if !out.ends_with('_') {
             out.push('_');
@@ -345,18 +351,17 @@ fn report_markdown(input: &VizInput) -> String {
         let r = v.report;
         s.push_str(&format!(
             "- metric: **{}**; {} samples (covering radius {:.2}°, k = {}), tolerance {:.2}°\n\
-             - distance range: {:.4} … {:.4} {}\n- minima: {} ({} in the ball), **{} incorrect**, \
+             - distance range: {} … {} {}\n- minima: {}, **{} incorrect**, \
              {} missed symmetries → **{}**\n",
             r.metric,
             r.samples,
             r.covering_radius_deg,
             r.neighbours_k,
             r.tolerance_deg,
-            r.value_min,
-            r.value_max,
+            crate::util::format_value(r.value_min, r.value_max - r.value_min),
+            crate::util::format_value(r.value_max, r.value_max - r.value_min),
             input.unit,
-            r.minima.len(),
-            r.minima_in_ball,
+            r.minima_summary(),
             r.incorrect_minima,
             r.missed_symmetries.len(),
             if r.valid { "valid" } else { "INVALID" },
@@ -594,7 +599,8 @@ pub fn log_object(rec: &RecordingStream, root: &str, input: &VizInput) -> Result
     for (k, (label, series)) in val.sweeps.iter().enumerate() {
         let mut name = entity_name(label);
         if !used.insert(name.clone()) {
-            name = format!("{name}_{k}");
+            // Not `_{k}`: a trailing number reads like an order ("…_order_4_2").
+            name = format!("{name}_sweep{k}");
             used.insert(name.clone());
         }
         let sub = format!("sweeps/{name}");
