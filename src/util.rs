@@ -1,7 +1,8 @@
 //! Small shared helpers: safe output writes, JSON files.
 //!
 //! Entry points: [`write_atomic`] (every output file of gpsym goes through it),
-//! [`write_json_atomic`], [`read_json`], [`ensure_parent_dir`], [`available_memory_bytes`].
+//! [`write_json_atomic`], [`read_json`], [`ensure_parent_dir`], [`available_memory_bytes`],
+//! [`format_value`] (numbers for humans).
 //!
 //! What an output path may be (docs/guarantees.md):
 //! - a regular file, or a path that does not exist yet: replaced atomically (a temporary file
@@ -266,4 +267,32 @@ pub fn available_memory_bytes() -> Option<u64> {
     let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
     let kib: u64 = line.split_ascii_whitespace().nth(1)?.parse().ok()?;
     kib.checked_mul(1024)
+}
+
+/// A value for a human: tick labels, colour bars, report lines. It shows three significant
+/// digits of `span` (the range the labels cover; the value itself when `span` is 0), and
+/// switches to scientific notation below 10⁻³ or from 10⁶, so that a landscape whose values are
+/// all about 10⁻⁷ does not read "0.000 … 0.000".
+///
+/// ```
+/// use gpsym::util::format_value;
+/// assert_eq!(format_value(12.3456, 40.0), "12.3");
+/// assert_eq!(format_value(0.5, 1.0), "0.50");
+/// assert_eq!(format_value(3.2e-7, 1e-7), "3.20e-7");
+/// assert_eq!(format_value(0.0, 0.0), "0");
+/// ```
+pub fn format_value(value: f64, span: f64) -> String {
+    let scale = if span.is_finite() && span > 0.0 {
+        span
+    } else {
+        value.abs()
+    };
+    if !value.is_finite() || scale == 0.0 {
+        return format!("{value}");
+    }
+    if !(1e-3..1e6).contains(&scale) {
+        return format!("{value:.2e}");
+    }
+    let decimals = (2.0 - scale.log10().floor()).clamp(0.0, 6.0) as usize;
+    format!("{value:.decimals$}")
 }
