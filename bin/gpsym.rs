@@ -131,6 +131,9 @@ enum LossArg {
     Adds,
     /// ADD over surface samples.
     Add,
+    /// The group symmetric distance GSD (RMS displacement of the bounding sphere, minimised
+    /// over the symmetry group; only correct minima by construction).
+    Gsd,
 }
 
 #[derive(Args)]
@@ -233,6 +236,17 @@ struct AnalyzeArgs {
     /// Compare with an existing models_info.json and print the agreement table (exit 1 on any disagreement).
     #[arg(long)]
     compare: Option<PathBuf>,
+    /// Certify the emitted loss: validate its landscape over SO(3), fall back to the group
+    /// distance GSD when it fails, and put the certificate in the report. Default: on with
+    /// `--gp-style paper`, off with `es6d` (whose output stays the reference's, byte for byte).
+    #[arg(long, conflicts_with = "no_certify")]
+    certify: bool,
+    /// No certificate (see --certify).
+    #[arg(long)]
+    no_certify: bool,
+    /// SO(3) samples of the certificate's validation.
+    #[arg(long, default_value_t = 100_000)]
+    certify_samples: usize,
     #[command(flatten)]
     viz: VizArgs,
     #[command(flatten)]
@@ -311,6 +325,7 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
         LossArg::Agpd => LossKind::Agpd,
         LossArg::Adds => LossKind::Adds,
         LossArg::Add => LossKind::Add,
+        LossArg::Gsd => LossKind::Gsd,
     };
     let opts = ValidationOptions {
         samples: a.samples,
@@ -519,7 +534,40 @@ fn run_bench(paths: &[PathBuf], repeat: usize) -> Result<ExitCode> {
         rayon::current_num_threads(),
         wall
     );
+    bench_certificate(&files, &opts, &pair)?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// The certificate's cost at 10⁵ samples on two threads: the shared sample set and graph
+/// (once per run), then the validation of each object's emitted loss (with the GSD fallback).
+fn bench_certificate(
+    files: &[PathBuf],
+    opts: &ReportOptions,
+    pool: &rayon::ThreadPool,
+) -> Result<()> {
+    use gpsym::validate::{certify, SampleSet, ValidationOptions};
+    use std::time::Instant;
+    let t = Instant::now();
+    let set = pool.install(|| SampleSet::shared(100_000, 12));
+    let t_set = t.elapsed().as_secs_f64();
+    let vopts = ValidationOptions::default();
+    let mut times = Vec::new();
+    let mut fallbacks = 0;
+    for f in files {
+        let an = gpsym::report::analyze_file(f, opts)?;
+        let t = Instant::now();
+        let c = pool.install(|| certify(&an, opts.gp.style, &vopts, &set))?;
+        times.push(t.elapsed().as_secs_f64());
+        fallbacks += usize::from(!c.rejected.is_empty());
+    }
+    times.sort_by(f64::total_cmp);
+    if let (Some(lo), Some(hi)) = (times.first(), times.last()) {
+        println!(
+            "certificate, 10^5 samples, 2 threads: sample set and graph {t_set:.2} s once per run; per object median {:.3} s, min {lo:.3} s, max {hi:.3} s ({fallbacks} fell back to GSD)",
+            times[times.len() / 2]
+        );
+    }
+    Ok(())
 }
 
 fn run_assets(out: &Path) -> Result<ExitCode> {
@@ -682,6 +730,27 @@ fn analyze_all(files: &[PathBuf], args: &AnalysisArgs, quiet: bool) -> Result<Ve
     Ok(out)
 }
 
+/// Puts a certificate into every report (one shared sample set and graph for all objects).
+fn certify_all(results: &mut [Analysed], args: &AnalysisArgs, samples: usize) -> Result<()> {
+    use gpsym::validate::{certify, SampleSet, ValidationOptions};
+    let style = match args.gp_style {
+        StyleArg::Paper => GpStyle::Paper,
+        StyleArg::Es6d => GpStyle::Es6d,
+    };
+    let set = SampleSet::shared(samples, 12);
+    let opts = ValidationOptions::default();
+    for an in results.iter_mut() {
+        let t = std::time::Instant::now();
+        let c = certify(an, style, &opts, &set)
+            .with_context(|| format!("certifying {}", an.report.source))?;
+        an.report
+            .timings_ms
+            .insert("certify".into(), t.elapsed().as_secs_f64() * 1e3);
+        an.report.certificate = Some(c);
+    }
+    Ok(())
+}
+
 fn write_json(target: &Path, value: &impl serde::Serialize) -> Result<()> {
     let text = serde_json::to_string_pretty(value)? + "\n";
     if target == Path::new("-") {
@@ -701,7 +770,11 @@ fn run_analyze(a: AnalyzeArgs) -> Result<ExitCode> {
     let mut viz = open_viz(&a.viz)?;
     let files = collect_inputs(&a.paths)?;
     let json_stdout = a.json.as_deref() == Some(Path::new("-"));
-    let results = analyze_all(&files, &a.analysis, json_stdout)?;
+    let mut results = analyze_all(&files, &a.analysis, json_stdout)?;
+    let certify = a.certify || (!a.no_certify && matches!(a.analysis.gp_style, StyleArg::Paper));
+    if certify {
+        certify_all(&mut results, &a.analysis, a.certify_samples)?;
+    }
     #[cfg(feature = "rerun")]
     for r in &mut viz {
         for an in &results {
@@ -753,6 +826,32 @@ fn run_analyze(a: AnalyzeArgs) -> Result<ExitCode> {
                 sizes.len(),
                 sizes
             );
+            if let Some(c) = &rep.certificate {
+                let rejected: Vec<String> = c
+                    .rejected
+                    .iter()
+                    .map(|r| {
+                        format!(
+                            "{} {} rejected: {} of {} minima incorrect",
+                            r.construction, r.metric, r.incorrect_minima, r.minima
+                        )
+                    })
+                    .collect();
+                println!(
+                    "    certificate: {} ({}) {}: {} of {} minima incorrect, {} samples{}",
+                    c.metric,
+                    c.construction,
+                    if c.valid { "valid" } else { "NOT VALID" },
+                    c.incorrect_minima,
+                    c.minima,
+                    c.samples,
+                    if rejected.is_empty() {
+                        String::new()
+                    } else {
+                        format!("; {}", rejected.join("; "))
+                    }
+                );
+            }
         }
     }
     let found = ModelsInfo::from_reports(

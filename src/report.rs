@@ -105,6 +105,50 @@ pub struct AnalyzeReport {
     pub bop: BopSymmetries,
     /// Stage timings.
     pub timings_ms: BTreeMap<String, f64>,
+    /// Evidence that the emitted loss has only correct minima (`gpsym analyze` by default in
+    /// paper style, or with `--certify`; absent otherwise). See
+    /// [`certify`](crate::validate::certify).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub certificate: Option<Certificate>,
+}
+
+/// A construction that was validated and failed, before the one the certificate names.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RejectedConstruction {
+    /// Which construction ("paper_gp", "es6d_gp").
+    pub construction: String,
+    /// Its distance ("AGPD", "MGPD").
+    pub metric: String,
+    /// Distinct minima of its landscape.
+    pub minima: usize,
+    /// How many of them are incorrect.
+    pub incorrect_minima: usize,
+    /// Symmetry elements no minimum reaches.
+    pub missed_symmetries: usize,
+}
+
+/// The certificate of the report: the landscape validation of the loss the report emits.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Certificate {
+    /// The certified distance: "AGPD" / "MGPD" on the report's `gp`, or "GSD" (the group
+    /// symmetric distance on the report's symmetry set, [`crate::metric::GroupDistance`]).
+    pub metric: String,
+    /// The construction certified: "paper_gp", "es6d_gp" or "group_distance".
+    pub construction: String,
+    /// SO(3) samples of the validation.
+    pub samples: usize,
+    /// Their covering radius, degrees.
+    pub covering_radius_deg: f64,
+    /// Distinct minima found.
+    pub minima: usize,
+    /// Minima off the symmetry set.
+    pub incorrect_minima: usize,
+    /// Symmetry elements that no minimum reaches.
+    pub missed_symmetries: usize,
+    /// No incorrect minimum and no missed symmetry.
+    pub valid: bool,
+    /// The constructions tried first that failed, in order.
+    pub rejected: Vec<RejectedConstruction>,
 }
 
 /// Everything one analysed mesh yields, for callers that need more than the report.
@@ -249,6 +293,7 @@ pub fn analyze_mesh(mesh: Mesh, opts: &ReportOptions, t_load_ms: f64) -> Result<
         bop: bop_symmetries(&symmetry, unit.to_mm()),
         gp,
         timings_ms,
+        certificate: None,
     };
     Ok(Analysed {
         mesh,

@@ -2,8 +2,9 @@
 //! minimum is a correct pose (the paper's §3.5 validation, made into a CI check).
 //!
 //! Entry points: [`validate_object`] (one analysed mesh → [`Validation`]),
-//! [`validate_object_on`] with a shared [`SampleSet`] (many objects, one graph), [`LossKind`],
-//! [`sweeps`] (the paper's Fig. 1 curves).
+//! [`validate_object_on`] with a shared [`SampleSet`] (many objects, one graph; cached per size
+//! by [`SampleSet::shared`]), [`LossKind`], [`sweeps`] (the paper's Fig. 1 curves),
+//! [`certify`] (the report's certificate: the emitted GP, else the group distance).
 
 use crate::gp::{GpMetric, GroupedPrimitives};
 use crate::landscape::{
@@ -14,6 +15,7 @@ use crate::so3::{covering_radius_deg, super_fibonacci, Neighbours};
 use crate::symmetry::Category;
 use crate::{metric, Result};
 use nalgebra::{Point3, Unit, UnitQuaternion, Vector3};
+use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Instant;
 
 /// The distance whose landscape is validated.
@@ -27,6 +29,9 @@ pub enum LossKind {
     Adds,
     /// ADD over surface samples.
     Add,
+    /// The group symmetric distance ([`metric::GroupDistance`]): RMS displacement of the
+    /// bounding sphere, minimised over the symmetry group; only correct minima by construction.
+    Gsd,
 }
 
 impl LossKind {
@@ -40,6 +45,7 @@ impl LossKind {
             LossKind::Agpd => "AGPD",
             LossKind::Adds => "ADD-S",
             LossKind::Add => "ADD",
+            LossKind::Gsd => metric::GSD_NAME,
         }
     }
 }
@@ -120,11 +126,16 @@ pub fn distance_fn<'a>(
     center: Point3<f64>,
 ) -> impl Fn(&[UnitQuaternion<f64>]) -> Vec<f64> + 'a {
     let gp = &analysed.report.gp;
+    // The group distance about the same centre as the other losses.
+    let mut set = analysed.symmetry.set.clone();
+    set.center = center;
+    let group = metric::GroupDistance::of_mesh(&analysed.mesh, &set);
     move |rotations: &[UnitQuaternion<f64>]| match loss {
         LossKind::Amgpd => metric::amgpd_batch(gp, &center, rotations),
         LossKind::Agpd => metric::agpd_batch(gp, &center, rotations),
         LossKind::Adds => metric::adds_batch(points, &center, rotations),
         LossKind::Add => metric::add_batch(points, &center, rotations),
+        LossKind::Gsd => group.batch(rotations),
     }
 }
 
@@ -174,6 +185,164 @@ impl SampleSet {
             ],
         }
     }
+}
+
+/// Sample sets already built by [`SampleSet::shared`], by (samples, neighbours).
+type SampleCache = Mutex<Vec<((usize, usize), Arc<SampleSet>)>>;
+
+fn sample_cache() -> &'static SampleCache {
+    static CACHE: OnceLock<SampleCache> = OnceLock::new();
+    CACHE.get_or_init(|| Mutex::new(Vec::new()))
+}
+
+impl SampleSet {
+    /// [`SampleSet::new`]`(n, k)`, built once per process and shared (the graph of 10⁵
+    /// samples takes seconds; every object of a run can use the same). A poisoned cache is
+    /// bypassed: the set is then built afresh.
+    pub fn shared(n: usize, k: usize) -> Arc<SampleSet> {
+        let Ok(mut cache) = sample_cache().lock() else {
+            return Arc::new(SampleSet::new(n, k));
+        };
+        if let Some((_, s)) = cache.iter().find(|(key, _)| *key == (n, k)) {
+            return Arc::clone(s);
+        }
+        let s = Arc::new(SampleSet::new(n, k));
+        cache.push(((n, k), Arc::clone(&s)));
+        s
+    }
+}
+
+/// The name of the construction a report's GP was built with ("paper_gp" / "es6d_gp").
+pub fn gp_construction_name(style: crate::gp::GpStyle) -> &'static str {
+    match style {
+        crate::gp::GpStyle::Paper => "paper_gp",
+        crate::gp::GpStyle::Es6d => "es6d_gp",
+    }
+}
+
+/// Certifies the loss of an analysed object: validates its own A(M)GPD on the report's GP
+/// (built in `style`); if that has an incorrect minimum or misses a symmetry, validates the
+/// group distance GSD instead (only correct minima by construction). Returns the certificate
+/// of the first construction that passes, naming the ones rejected before it; when none
+/// passes, the last one tried with `valid: false`.
+///
+/// # Examples
+///
+/// ```
+/// use gpsym::gp::GpStyle;
+/// use gpsym::report::{analyze_mesh, ReportOptions};
+/// use gpsym::validate::{certify, SampleSet, ValidationOptions};
+///
+/// let mesh = gpsym::mesh::shapes::cuboid(25.0, 25.0, 25.0, 4);
+/// let an = analyze_mesh(mesh, &ReportOptions::default(), 0.0).unwrap();
+/// let set = SampleSet::shared(5000, 12);
+/// let c = certify(&an, GpStyle::Paper, &ValidationOptions::default(), &set).unwrap();
+/// assert!(c.valid);
+/// assert_eq!(c.metric, "AGPD");
+/// ```
+pub fn certify(
+    analysed: &Analysed,
+    style: crate::gp::GpStyle,
+    opts: &ValidationOptions,
+    set: &SampleSet,
+) -> Result<crate::report::Certificate> {
+    use crate::report::{Certificate, RejectedConstruction};
+    let own = validate_object_on(analysed, LossKind::Amgpd, opts, set)?.report;
+    let certificate = |r: &ValidateReport, construction: &str, rejected| Certificate {
+        metric: r.metric.clone(),
+        construction: construction.to_string(),
+        samples: r.samples,
+        covering_radius_deg: r.covering_radius_deg,
+        minima: r.minima.len(),
+        incorrect_minima: r.incorrect_minima,
+        missed_symmetries: r.missed_symmetries.len(),
+        valid: r.valid,
+        rejected,
+    };
+    let first = gp_construction_name(style);
+    if own.valid {
+        return Ok(certificate(&own, first, Vec::new()));
+    }
+    let rejected = vec![RejectedConstruction {
+        construction: first.to_string(),
+        metric: own.metric.clone(),
+        minima: own.minima.len(),
+        incorrect_minima: own.incorrect_minima,
+        missed_symmetries: own.missed_symmetries.len(),
+    }];
+    let gsd = validate_object_on(analysed, LossKind::Gsd, opts, set)?.report;
+    Ok(certificate(&gsd, "group_distance", rejected))
+}
+
+/// One object of the symmetry study (docs/validation.md): its analysis and the wrong minima
+/// of the three constructions.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct StudyRow {
+    /// The shape family.
+    pub family: String,
+    /// The object's name.
+    pub name: String,
+    /// The category its built group has (ρ = 6).
+    pub expected_category: u8,
+    /// The category the analysis found.
+    pub category: u8,
+    /// Number of rotations in the finite group the analysis found.
+    pub group_order: usize,
+    /// Incorrect minima (plus missed symmetries) of A(M)GPD on the ES6D-style GP.
+    pub es6d_wrong: usize,
+    /// Incorrect minima (plus missed symmetries) of A(M)GPD on the paper-style GP.
+    pub paper_wrong: usize,
+    /// The certified default's metric ("AGPD", "MGPD" or "GSD").
+    pub default_metric: String,
+    /// Incorrect minima (plus missed symmetries) of the certified default.
+    pub default_wrong: usize,
+    /// Whether the default's certificate is valid.
+    pub default_valid: bool,
+}
+
+/// Runs one study object through the whole pipeline: analysis (paper-style GP), validation of
+/// A(M)GPD on the ES6D-style GP and on the paper-style GP, and the certified default
+/// ([`certify`]).
+pub fn study_row(
+    obj: &crate::mesh::families::StudyObject,
+    opts: &ValidationOptions,
+    set: &SampleSet,
+) -> Result<StudyRow> {
+    use crate::gp::{GpOptions, GpStyle};
+    let an = crate::report::analyze_mesh(
+        obj.mesh.clone(),
+        &crate::report::ReportOptions::default(),
+        0.0,
+    )?;
+    let mut es6d = an.clone();
+    es6d.report.gp = GroupedPrimitives::build(
+        &an.mesh,
+        &an.symmetry,
+        &GpOptions {
+            style: GpStyle::Es6d,
+            ..GpOptions::default()
+        },
+    );
+    let es6d_report = validate_object_on(&es6d, LossKind::Amgpd, opts, set)?.report;
+    let wrong = |r: &ValidateReport| r.incorrect_minima + r.missed_symmetries.len();
+    let cert = certify(&an, GpStyle::Paper, opts, set)?;
+    let paper_wrong = match cert.rejected.first() {
+        Some(r) => r.incorrect_minima + r.missed_symmetries,
+        None => cert.incorrect_minima,
+    };
+    let default_wrong = cert.incorrect_minima + cert.missed_symmetries;
+    Ok(StudyRow {
+        family: obj.family.to_string(),
+        name: obj.name.clone(),
+        expected_category: obj.group.expected_category(6),
+        category: an.report.category,
+        group_order: an.symmetry.group.len(),
+        es6d_wrong: wrong(&es6d_report),
+        paper_wrong,
+        default_metric: cert.metric,
+        default_wrong,
+        default_valid: cert.valid,
+    })
 }
 
 /// Samples SO(3), evaluates the loss, runs the descent and classifies the minima

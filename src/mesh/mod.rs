@@ -7,7 +7,9 @@
 //! - [`Mesh::centroid`], [`Mesh::diameter`], [`Mesh::principal_axes`]: the shape quantities the
 //!   symmetry analysis works from.
 //! - [`find_meshes`]: every mesh file under a directory, recursively, in sorted order.
+//! - [`shapes`] (toy assets, prisms, pyramids) and [`families`] (the symmetry study's shapes).
 
+pub mod families;
 mod geometry;
 mod obj;
 mod pcd;

@@ -14,14 +14,18 @@
 //! - batched forms for the SO(3) landscape, evaluating the identity ground truth against many
 //!   estimates "rotation R about a centre c" (x ↦ R·(x − c) + c, see [`rotation_about`]):
 //!   [`amgpd_batch`] / [`agpd_batch`] / [`mgpd_batch`], [`add_batch`], [`adds_batch`],
-//!   [`mssd_batch`] (f32 internally, f64 results, rayon-parallel, deterministic).
+//!   [`mssd_batch`] (f32 internally, f64 results, rayon-parallel, deterministic);
+//! - the group symmetric distance GSD (only correct minima by construction): [`GroupDistance`]
+//!   ([`GroupDistance::distance`], [`GroupDistance::batch`]), [`min_frobenius_sq_about_axis`].
 
 mod bop_symmetries;
 mod gp;
+mod group;
 mod nearest_grid;
 mod points;
 
 pub use bop_symmetries::{bop_symmetry_transforms, discrete_symmetry_isometry, nearest_rotation};
+pub use group::{min_frobenius_sq_about_axis, GroupDistance, GSD_NAME};
 pub use gp::{agpd, agpd_batch, amgpd, amgpd_batch, mgpd, mgpd_batch, rotation_about};
 pub use points::{
     add, add_batch, adds, adds_batch, adds_directed, mssd, mssd_batch, rotation_error_rad,

@@ -10,6 +10,7 @@ mod analyze_toys;
 mod cat2_gp;
 mod mesh_io;
 mod render_synth;
+mod symmetry_study;
 #[cfg(feature = "train")]
 mod train;
 #[cfg(feature = "wgpu")]
