@@ -21,26 +21,77 @@ fn main() -> Result<()> {
     let t = std::time::Instant::now();
     let set = SampleSet::new(samples, 12);
     let opts = ValidationOptions::default();
-    let objects: Vec<_> = study_objects()
+    // STUDY_SKIP=FILE skips the objects named in FILE (one name a line: a resumed run).
+    let skip: Vec<String> = match std::env::var("STUDY_SKIP") {
+        Ok(f) => std::fs::read_to_string(&f)
+            .with_context(|| format!("reading {f}"))?
+            .lines()
+            .map(str::to_string)
+            .collect(),
+        Err(_) => Vec::new(),
+    };
+    let mut by_family: BTreeMap<&str, Vec<_>> = BTreeMap::new();
+    for o in study_objects()
         .into_iter()
         .filter(|o| only.as_ref().is_none_or(|f| f.contains(&o.family)))
-        .collect();
+        .filter(|o| !skip.contains(&o.name))
+    {
+        by_family.entry(o.family).or_default().push(o);
+    }
+    // Round-robin over the families, so that any prefix of the run covers all of them.
+    let mut objects = Vec::new();
+    let mut queues: Vec<std::vec::IntoIter<_>> =
+        by_family.into_values().map(|v| v.into_iter()).collect();
+    while objects.len() < queues.iter().map(|q| q.len()).sum::<usize>() + objects.len() {
+        for q in queues.iter_mut() {
+            if let Some(o) = q.next() {
+                objects.push(o);
+            }
+        }
+    }
     eprintln!("{} objects, {samples} samples", objects.len());
+    // STUDY_MESHES=DIR also writes every object as PLY (to validate one with `gpsym`).
+    if let Ok(dir) = std::env::var("STUDY_MESHES") {
+        for o in &objects {
+            let path = std::path::Path::new(&dir).join(format!("{}.ply", o.name.replace('/', "__")));
+            gpsym::util::write_atomic(&path, o.mesh.to_ply_ascii().as_bytes())?;
+        }
+    }
+    // Workers take the objects in order (a work queue), so a run cut short has done a prefix.
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let slots: Vec<std::sync::Mutex<Option<Result<StudyRow>>>> =
+        objects.iter().map(|_| std::sync::Mutex::new(None)).collect();
+    std::thread::scope(|scope| {
+        for _ in 0..rayon::current_num_threads().max(1) {
+            scope.spawn(|| loop {
+                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                let Some(o) = objects.get(i) else { break };
+                let r = study_row(o, &opts, &set).with_context(|| o.name.clone());
+                if let Ok(r) = &r {
+                    eprintln!(
+                        "{:<45} cat {} (built {}) |G| {:>2}  es6d {:>3}  paper {:>3}  default {} {:>3}",
+                        r.name,
+                        r.category,
+                        r.expected_category,
+                        r.group_order,
+                        r.es6d_wrong,
+                        r.paper_wrong,
+                        r.default_metric,
+                        r.default_wrong
+                    );
+                }
+                if let Ok(mut slot) = slots[i].lock() {
+                    *slot = Some(r);
+                }
+            });
+        }
+    });
     let mut rows: Vec<StudyRow> = Vec::new();
-    for o in &objects {
-        let r = study_row(o, &opts, &set).with_context(|| o.name.clone())?;
-        eprintln!(
-            "{:<45} cat {} (built {}) |G| {:>2}  es6d {:>3}  paper {:>3}  default {} {:>3}",
-            r.name,
-            r.category,
-            r.expected_category,
-            r.group_order,
-            r.es6d_wrong,
-            r.paper_wrong,
-            r.default_metric,
-            r.default_wrong
-        );
-        rows.push(r);
+    for slot in slots {
+        match slot.into_inner() {
+            Ok(Some(r)) => rows.push(r?),
+            _ => anyhow::bail!("a study worker failed"),
+        }
     }
     if let Some(p) = out {
         let text = serde_json::to_string_pretty(&rows)? + "\n";

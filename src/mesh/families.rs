@@ -231,7 +231,7 @@ pub fn bipyramid(n: usize, radius: f64, half_height: f64) -> Mesh {
         f.push([k, k1, top]);
         f.push([k1, k, bottom]);
     }
-    convex(&format!("bipyramid{n}"), v, f)
+    convex(&format!("bipyramid{n}_h{half_height}"), v, f)
 }
 
 /// An n-gon prism whose top face is turned by `twist_deg` against its bottom face (D_n: the
@@ -632,7 +632,7 @@ pub fn study_objects() -> Vec<StudyObject> {
         for h in [15.0, 50.0] {
             out.push(object("bipyramid", Dihedral(n), bipyramid(n as usize, 30.0, h)));
         }
-        for twist in [10.0, 25.0] {
+        for twist in [10.0, 25.0, 40.0] {
             out.push(object("twisted_prism", Dihedral(n), twisted_prism(n as usize, 30.0, 50.0, twist)));
         }
     }
@@ -642,22 +642,22 @@ pub fn study_objects() -> Vec<StudyObject> {
     for size in [40.0, 70.0] {
         polyhedra(size, &mut out, true);
     }
-    for (r, h) in [(30.0, 15.0), (30.0, 40.0), (20.0, 80.0), (40.0, 100.0), (35.0, 25.0)] {
+    for (r, h) in [(30.0, 15.0), (30.0, 40.0), (20.0, 80.0), (40.0, 100.0), (35.0, 25.0), (25.0, 50.0), (45.0, 20.0)] {
         out.push(object("cone", Conical, cone(r, h)));
     }
-    for (r, opening) in [(40.0, 60.0), (40.0, 75.0), (40.0, 90.0), (60.0, 70.0), (30.0, 85.0)] {
+    for (r, opening) in [(40.0, 60.0), (40.0, 75.0), (40.0, 90.0), (60.0, 70.0), (30.0, 85.0), (50.0, 50.0), (35.0, 65.0)] {
         out.push(object("bowl", Conical, bowl(r, 3.0, opening)));
     }
-    for (r, h) in [(30.0, 40.0), (30.0, 90.0), (40.0, 30.0), (25.0, 60.0), (35.0, 110.0)] {
+    for (r, h) in [(30.0, 40.0), (30.0, 90.0), (40.0, 30.0), (25.0, 60.0), (35.0, 110.0), (45.0, 50.0), (20.0, 35.0)] {
         out.push(object("cup", Conical, cup(r, h, 3.0)));
     }
-    for (r, h) in [(30.0, 10.0), (30.0, 40.0), (20.0, 90.0), (40.0, 70.0), (15.0, 120.0)] {
+    for (r, h) in [(30.0, 10.0), (30.0, 40.0), (20.0, 90.0), (40.0, 70.0), (15.0, 120.0), (25.0, 25.0), (35.0, 55.0)] {
         out.push(object("cylinder", Cylindrical, cylinder(r, h)));
     }
-    for (r, l) in [(15.0, 20.0), (15.0, 60.0), (25.0, 40.0), (10.0, 90.0), (30.0, 10.0)] {
+    for (r, l) in [(15.0, 20.0), (15.0, 60.0), (25.0, 40.0), (10.0, 90.0), (30.0, 10.0), (20.0, 30.0), (12.0, 45.0)] {
         out.push(object("capsule", Cylindrical, capsule(r, l)));
     }
-    for seed in 0..30 {
+    for seed in 0..40 {
         out.push(object("asymmetric", Trivial, random_boxes(seed)));
     }
     out
@@ -710,8 +710,9 @@ mod tests {
 
     #[test]
     fn closed_parts_are_oriented_outward() {
+        // (Boxes are not closed by edges: `shapes::cuboid` does not share vertices between faces.)
         for m in [
-            propeller(3, 30.0, 8.0, 20.0),
+            studded_disc(3, 40.0, 6.0, 3.0),
             dodecahedron(30.0),
             twisted_prism(5, 30.0, 50.0, 25.0),
             capsule(10.0, 30.0),
