@@ -53,14 +53,17 @@ fn main() -> Result<()> {
     // STUDY_MESHES=DIR also writes every object as PLY (to validate one with `gpsym`).
     if let Ok(dir) = std::env::var("STUDY_MESHES") {
         for o in &objects {
-            let path = std::path::Path::new(&dir).join(format!("{}.ply", o.name.replace('/', "__")));
+            let path =
+                std::path::Path::new(&dir).join(format!("{}.ply", o.name.replace('/', "__")));
             gpsym::util::write_atomic(&path, o.mesh.to_ply_ascii().as_bytes())?;
         }
     }
     // Workers take the objects in order (a work queue), so a run cut short has done a prefix.
     let next = std::sync::atomic::AtomicUsize::new(0);
-    let slots: Vec<std::sync::Mutex<Option<Result<StudyRow>>>> =
-        objects.iter().map(|_| std::sync::Mutex::new(None)).collect();
+    let slots: Vec<std::sync::Mutex<Option<Result<StudyRow>>>> = objects
+        .iter()
+        .map(|_| std::sync::Mutex::new(None))
+        .collect();
     std::thread::scope(|scope| {
         for _ in 0..rayon::current_num_threads().max(1) {
             scope.spawn(|| loop {
@@ -98,7 +101,11 @@ fn main() -> Result<()> {
         gpsym::util::write_atomic(std::path::Path::new(p), text.as_bytes())?;
     }
     print_table(&rows);
-    println!("{} objects in {:.1} s", rows.len(), t.elapsed().as_secs_f64());
+    println!(
+        "{} objects in {:.1} s",
+        rows.len(),
+        t.elapsed().as_secs_f64()
+    );
     Ok(())
 }
 

@@ -268,10 +268,15 @@ pub fn twisted_prism(n: usize, radius: f64, height: f64, twist_deg: f64) -> Mesh
 
 /// Vertex directions of the regular tetrahedron (unit).
 fn tetrahedron_dirs() -> Vec<Vector3<f64>> {
-    [(1.0, 1.0, 1.0), (1.0, -1.0, -1.0), (-1.0, 1.0, -1.0), (-1.0, -1.0, 1.0)]
-        .iter()
-        .map(|&(x, y, z)| Vector3::new(x, y, z).normalize())
-        .collect()
+    [
+        (1.0, 1.0, 1.0),
+        (1.0, -1.0, -1.0),
+        (-1.0, 1.0, -1.0),
+        (-1.0, -1.0, 1.0),
+    ]
+    .iter()
+    .map(|&(x, y, z)| Vector3::new(x, y, z).normalize())
+    .collect()
 }
 
 /// The 8 cube corner directions (unit).
@@ -362,7 +367,8 @@ pub fn dodecahedron(radius: f64) -> Mesh {
     for (i, u) in ico.vertices.iter().enumerate() {
         let u = u.coords;
         // The five faces around icosahedron vertex i, in angular order about u.
-        let (p, _) = crate::symmetry::refine::perpendicular_basis(&nalgebra::Unit::new_normalize(u));
+        let (p, _) =
+            crate::symmetry::refine::perpendicular_basis(&nalgebra::Unit::new_normalize(u));
         let q = u.cross(&p);
         let mut ring: Vec<(f64, u32)> = ico
             .faces
@@ -375,8 +381,11 @@ pub fn dodecahedron(radius: f64) -> Mesh {
             })
             .collect();
         ring.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let centre: Vector3<f64> =
-            ring.iter().map(|&(_, k)| v[k as usize].coords).sum::<Vector3<f64>>() / 5.0;
+        let centre: Vector3<f64> = ring
+            .iter()
+            .map(|&(_, k)| v[k as usize].coords)
+            .sum::<Vector3<f64>>()
+            / 5.0;
         let c = v.len() as u32;
         v.push(Point3::from(centre));
         for j in 0..ring.len() {
@@ -457,11 +466,7 @@ fn bowl(radius: f64, wall: f64, opening_deg: f64) -> Mesh {
         let a = top * i as f64 / steps as f64;
         profile.push((inner * a.sin(), radius - inner * a.cos()));
     }
-    revolve(
-        &format!("bowl_r{radius}_o{opening_deg}"),
-        &profile,
-        64,
-    )
+    revolve(&format!("bowl_r{radius}_o{opening_deg}"), &profile, 64)
 }
 
 /// A cup without handle: a cylinder wall with a bottom, open at the top.
@@ -534,12 +539,22 @@ fn polyhedra(size: f64, out: &mut Vec<StudyObject>, studs: bool) {
             cube_dirs(),
             axis_dirs(),
         ),
-        ("octahedron", octahedron(size), Octahedral, axis_dirs(), cube_dirs()),
+        (
+            "octahedron",
+            octahedron(size),
+            Octahedral,
+            axis_dirs(),
+            cube_dirs(),
+        ),
         (
             "icosahedron",
             icosahedron(size),
             Icosahedral,
-            icosphere(1.0, 0).vertices.iter().map(|p| p.coords).collect(),
+            icosphere(1.0, 0)
+                .vertices
+                .iter()
+                .map(|p| p.coords)
+                .collect(),
             dodecahedron_dirs(),
         ),
         (
@@ -547,7 +562,11 @@ fn polyhedra(size: f64, out: &mut Vec<StudyObject>, studs: bool) {
             dodecahedron(size),
             Icosahedral,
             dodecahedron_dirs(),
-            icosphere(1.0, 0).vertices.iter().map(|p| p.coords).collect(),
+            icosphere(1.0, 0)
+                .vertices
+                .iter()
+                .map(|p| p.coords)
+                .collect(),
         ),
     ];
     for (name, mut body, group, vertex_dirs, face_dirs) in bodies {
@@ -609,13 +628,26 @@ pub fn study_objects() -> Vec<StudyObject> {
         }
     }
     for n in 2..=13u32 {
-        for (length, width, pitch) in [(30.0, 8.0, 20.0), (45.0, 6.0, 35.0), (20.0, 12.0, 10.0), (60.0, 10.0, 50.0)] {
-            out.push(object("propeller", Cyclic(n), propeller(n, length, width, pitch)));
+        for (length, width, pitch) in [
+            (30.0, 8.0, 20.0),
+            (45.0, 6.0, 35.0),
+            (20.0, 12.0, 10.0),
+            (60.0, 10.0, 50.0),
+        ] {
+            out.push(object(
+                "propeller",
+                Cyclic(n),
+                propeller(n, length, width, pitch),
+            ));
         }
     }
     for n in 2..=13u32 {
         for stud in [3.0, 5.0] {
-            out.push(object("studded_disc", Cyclic(n), studded_disc(n, 40.0, 6.0, stud)));
+            out.push(object(
+                "studded_disc",
+                Cyclic(n),
+                studded_disc(n, 40.0, 6.0, stud),
+            ));
         }
     }
     for (a, b, c) in [(30.0, 20.0, 10.0), (40.0, 15.0, 8.0), (25.0, 22.0, 12.0)] {
@@ -630,10 +662,18 @@ pub fn study_objects() -> Vec<StudyObject> {
             out.push(object("prism", Dihedral(n), m));
         }
         for h in [15.0, 50.0] {
-            out.push(object("bipyramid", Dihedral(n), bipyramid(n as usize, 30.0, h)));
+            out.push(object(
+                "bipyramid",
+                Dihedral(n),
+                bipyramid(n as usize, 30.0, h),
+            ));
         }
         for twist in [10.0, 25.0, 40.0] {
-            out.push(object("twisted_prism", Dihedral(n), twisted_prism(n as usize, 30.0, 50.0, twist)));
+            out.push(object(
+                "twisted_prism",
+                Dihedral(n),
+                twisted_prism(n as usize, 30.0, 50.0, twist),
+            ));
         }
     }
     for size in [30.0, 45.0, 60.0, 90.0] {
@@ -642,19 +682,59 @@ pub fn study_objects() -> Vec<StudyObject> {
     for size in [40.0, 70.0] {
         polyhedra(size, &mut out, true);
     }
-    for (r, h) in [(30.0, 15.0), (30.0, 40.0), (20.0, 80.0), (40.0, 100.0), (35.0, 25.0), (25.0, 50.0), (45.0, 20.0)] {
+    for (r, h) in [
+        (30.0, 15.0),
+        (30.0, 40.0),
+        (20.0, 80.0),
+        (40.0, 100.0),
+        (35.0, 25.0),
+        (25.0, 50.0),
+        (45.0, 20.0),
+    ] {
         out.push(object("cone", Conical, cone(r, h)));
     }
-    for (r, opening) in [(40.0, 60.0), (40.0, 75.0), (40.0, 90.0), (60.0, 70.0), (30.0, 85.0), (50.0, 50.0), (35.0, 65.0)] {
+    for (r, opening) in [
+        (40.0, 60.0),
+        (40.0, 75.0),
+        (40.0, 90.0),
+        (60.0, 70.0),
+        (30.0, 85.0),
+        (50.0, 50.0),
+        (35.0, 65.0),
+    ] {
         out.push(object("bowl", Conical, bowl(r, 3.0, opening)));
     }
-    for (r, h) in [(30.0, 40.0), (30.0, 90.0), (40.0, 30.0), (25.0, 60.0), (35.0, 110.0), (45.0, 50.0), (20.0, 35.0)] {
+    for (r, h) in [
+        (30.0, 40.0),
+        (30.0, 90.0),
+        (40.0, 30.0),
+        (25.0, 60.0),
+        (35.0, 110.0),
+        (45.0, 50.0),
+        (20.0, 35.0),
+    ] {
         out.push(object("cup", Conical, cup(r, h, 3.0)));
     }
-    for (r, h) in [(30.0, 10.0), (30.0, 40.0), (20.0, 90.0), (40.0, 70.0), (15.0, 120.0), (25.0, 25.0), (35.0, 55.0)] {
+    for (r, h) in [
+        (30.0, 10.0),
+        (30.0, 40.0),
+        (20.0, 90.0),
+        (40.0, 70.0),
+        (15.0, 120.0),
+        (25.0, 25.0),
+        (35.0, 55.0),
+    ] {
         out.push(object("cylinder", Cylindrical, cylinder(r, h)));
     }
-    for (r, l) in [(15.0, 20.0), (15.0, 60.0), (25.0, 40.0), (10.0, 90.0), (30.0, 10.0), (20.0, 30.0), (12.0, 45.0)] {
+    for (r, l) in [
+        (15.0, 20.0),
+        (15.0, 60.0),
+        (25.0, 40.0),
+        (10.0, 90.0),
+        (30.0, 10.0),
+        (20.0, 30.0),
+        (12.0, 45.0),
+    ] {
         out.push(object("capsule", Cylindrical, capsule(r, l)));
     }
     for seed in 0..40 {
@@ -688,7 +768,9 @@ mod tests {
         let all = study_objects();
         assert!(all.len() >= 300, "{}", all.len());
         for o in &all {
-            o.mesh.validate().unwrap_or_else(|e| panic!("{}: {e}", o.name));
+            o.mesh
+                .validate()
+                .unwrap_or_else(|e| panic!("{}: {e}", o.name));
         }
         let names: std::collections::BTreeSet<&str> = all.iter().map(|o| o.name.as_str()).collect();
         assert_eq!(names.len(), all.len(), "names are unique");
@@ -727,7 +809,11 @@ mod tests {
     fn dodecahedron_vertices_lie_on_its_circumsphere() {
         let m = dodecahedron(30.0);
         // 20 vertices on the sphere, 12 face centres inside it.
-        let on = m.vertices.iter().filter(|p| (p.coords.norm() - 30.0).abs() < 1e-9).count();
+        let on = m
+            .vertices
+            .iter()
+            .filter(|p| (p.coords.norm() - 30.0).abs() < 1e-9)
+            .count();
         assert_eq!(on, 20);
         assert_eq!(m.faces.len(), 60);
     }

@@ -252,7 +252,11 @@ pub fn min_frobenius_sq_about_axis(q: &Matrix3<f64>, axis: &Unit<Vector3<f64>>) 
     let a = axis.into_inner();
     let aqa = a.dot(&(q * a));
     let big_a = q.trace() - aqa;
-    let w = Vector3::new(q[(2, 1)] - q[(1, 2)], q[(0, 2)] - q[(2, 0)], q[(1, 0)] - q[(0, 1)]);
+    let w = Vector3::new(
+        q[(2, 1)] - q[(1, 2)],
+        q[(0, 2)] - q[(2, 0)],
+        q[(1, 0)] - q[(0, 1)],
+    );
     let big_b = a.dot(&w);
     (q.norm_squared() + 3.0 - 2.0 * (aqa + big_a.hypot(big_b))).max(0.0)
 }
@@ -310,7 +314,10 @@ mod tests {
         for order in [2, 3, 5, 13] {
             let (_, set) = GroupedPrimitives::ideal_discrete(order, 1.0);
             let g = GroupDistance::new(&set, 40.0);
-            let gt = Isometry3::new(Vector3::new(10.0, -5.0, 700.0), Vector3::new(0.3, 0.2, -1.0));
+            let gt = Isometry3::new(
+                Vector3::new(10.0, -5.0, 700.0),
+                Vector3::new(0.3, 0.2, -1.0),
+            );
             for s in &set.discrete {
                 let est = gt * Isometry3::from_parts(nalgebra::Translation3::identity(), *s);
                 assert!(g.distance(&gt, &est) < 1e-5, "order {order}");

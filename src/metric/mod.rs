@@ -25,8 +25,8 @@ mod nearest_grid;
 mod points;
 
 pub use bop_symmetries::{bop_symmetry_transforms, discrete_symmetry_isometry, nearest_rotation};
-pub use group::{min_frobenius_sq_about_axis, GroupDistance, GSD_NAME};
 pub use gp::{agpd, agpd_batch, amgpd, amgpd_batch, mgpd, mgpd_batch, rotation_about};
+pub use group::{min_frobenius_sq_about_axis, GroupDistance, GSD_NAME};
 pub use points::{
     add, add_batch, adds, adds_batch, adds_directed, mssd, mssd_batch, rotation_error_rad,
     translation_error,

@@ -280,9 +280,10 @@ fn gsd_distance(
     let [b, s, _] = prediction.quaternion.dims();
     let r_pred = quaternion_to_matrix(prediction.quaternion.clone()); // [B, S, 3, 3]
     let r_gt = r_gt.unsqueeze_dim::<4>(1).expand([b, s, 3, 3]); // [B, S, 3, 3]
-    // The centre's displacement (Ṙc + ṫ) − (R̂c + t̂).
+                                                                // The centre's displacement (Ṙc + ṫ) − (R̂c + t̂).
     let c = group.center.clone().expand([b, s, 3, 1]);
-    let pred_c = r_pred.clone().matmul(c.clone()).reshape([b, s, 3]) + prediction.translation.clone();
+    let pred_c =
+        r_pred.clone().matmul(c.clone()).reshape([b, s, 3]) + prediction.translation.clone();
     let gt_c = r_gt.clone().matmul(c).reshape([b, s, 3]) + t_gt.unsqueeze_dim::<3>(1);
     let dc2: Tensor<2> = (pred_c - gt_c).powi_scalar(2).sum_dim(2).reshape([b, s]);
     if group.spherical {

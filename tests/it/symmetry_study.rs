@@ -42,9 +42,16 @@ fn certified_default_has_no_wrong_minima_on_one_object_per_family() {
         .iter()
         .filter(|o| REPRESENTATIVES.contains(&o.name.as_str()))
         .collect();
-    assert_eq!(reps.len(), REPRESENTATIVES.len(), "every representative exists");
+    assert_eq!(
+        reps.len(),
+        REPRESENTATIVES.len(),
+        "every representative exists"
+    );
     for f in &families {
-        assert!(reps.iter().any(|o| o.family == *f), "family {f} has a representative");
+        assert!(
+            reps.iter().any(|o| o.family == *f),
+            "family {f} has a representative"
+        );
     }
     let mut failures = Vec::new();
     for o in &reps {
@@ -59,7 +66,10 @@ fn certified_default_has_no_wrong_minima_on_one_object_per_family() {
 #[test]
 fn icosahedron_paper_agpd_has_wrong_minima_and_the_certificate_falls_back_to_gsd() {
     let an = analyze_mesh(icosahedron(45.0), &ReportOptions::default(), 0.0).expect("analysis");
-    assert_eq!(an.report.category, BuiltGroup::Icosahedral.expected_category(6));
+    assert_eq!(
+        an.report.category,
+        BuiltGroup::Icosahedral.expected_category(6)
+    );
     assert_eq!(an.symmetry.group.len(), 60);
     let sizes: Vec<usize> = an.report.gp.groups.iter().map(|g| g.len()).collect();
     assert_eq!(sizes, vec![1, 12, 20, 30]);
