@@ -42,11 +42,11 @@ fn main() -> Result<()> {
     let mut objects = Vec::new();
     let mut queues: Vec<std::vec::IntoIter<_>> =
         by_family.into_values().map(|v| v.into_iter()).collect();
-    while objects.len() < queues.iter().map(|q| q.len()).sum::<usize>() + objects.len() {
-        for q in queues.iter_mut() {
-            if let Some(o) = q.next() {
-                objects.push(o);
-            }
+    loop {
+        let before = objects.len();
+        objects.extend(queues.iter_mut().filter_map(|q| q.next()));
+        if objects.len() == before {
+            break;
         }
     }
     eprintln!("{} objects, {samples} samples", objects.len());

@@ -388,8 +388,8 @@ pub fn dodecahedron(radius: f64) -> Mesh {
             / 5.0;
         let c = v.len() as u32;
         v.push(Point3::from(centre));
-        for j in 0..ring.len() {
-            f.push([c, ring[j].1, ring[(j + 1) % ring.len()].1]);
+        for (j, &(_, k)) in ring.iter().enumerate() {
+            f.push([c, k, ring[(j + 1) % ring.len()].1]);
         }
     }
     convex("dodecahedron", v, f)
@@ -524,7 +524,8 @@ fn object(family: &'static str, group: BuiltGroup, mesh: Mesh) -> StudyObject {
 fn polyhedra(size: f64, out: &mut Vec<StudyObject>, studs: bool) {
     use BuiltGroup::{Icosahedral, Octahedral, Tetrahedral};
     let cube_half = size / 3f64.sqrt();
-    let bodies: [(&str, Mesh, BuiltGroup, Vec<Vector3<f64>>, Vec<Vector3<f64>>); 5] = [
+    // (name, body, group, vertex directions, face directions)
+    let bodies = [
         (
             "tetrahedron",
             tetrahedron(size),

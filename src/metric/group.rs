@@ -56,8 +56,7 @@ impl GroupDistance {
     /// ```
     /// use approx::assert_relative_eq;
     /// use gpsym::metric::GroupDistance;
-    /// use gpsym::symmetry::SymmetrySet;
-    /// use nalgebra::{Point3, UnitQuaternion, Vector3};
+    /// use nalgebra::{UnitQuaternion, Vector3};
     ///
     /// // C4 about z: a quarter turn is a symmetry, an eighth turn is not.
     /// let (_, set) = gpsym::gp::GroupedPrimitives::ideal_discrete(4, 1.0);
