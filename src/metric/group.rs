@@ -245,7 +245,7 @@ impl GroupDistance {
 /// assert!(min_frobenius_sq_about_axis(&q, &z) < 1e-12);
 /// // A half turn about x is as far as a rotation can be from the circle about z.
 /// let flip = *Rotation3::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI).matrix();
-/// assert_relative_eq!(min_frobenius_sq_about_axis(&flip, &z), 4.0, epsilon = 1e-12);
+/// assert_relative_eq!(min_frobenius_sq_about_axis(&flip, &z), 8.0, epsilon = 1e-12);
 /// ```
 pub fn min_frobenius_sq_about_axis(q: &Matrix3<f64>, axis: &Unit<Vector3<f64>>) -> f64 {
     let a = axis.into_inner();
