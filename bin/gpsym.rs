@@ -133,6 +133,9 @@ enum LossArg {
     Adds,
     /// ADD over surface samples.
     Add,
+    /// The group symmetric distance GSD (RMS displacement of the bounding sphere, minimised
+    /// over the symmetry group; only correct minima by construction).
+    Gsd,
 }
 
 #[derive(Args)]
@@ -247,6 +250,17 @@ struct AnalyzeArgs {
     /// Stop at the first input that fails (default: report it, go on, exit 2 at the end).
     #[arg(long)]
     fail_fast: bool,
+    /// Certify the emitted loss: validate its landscape over SO(3), fall back to the group
+    /// distance GSD when it fails, and put the certificate in the report. Default: on with
+    /// `--gp-style paper`, off with `es6d` (whose output stays the reference's, byte for byte).
+    #[arg(long, conflicts_with = "no_certify")]
+    certify: bool,
+    /// No certificate (see --certify).
+    #[arg(long)]
+    no_certify: bool,
+    /// SO(3) samples of the certificate's validation.
+    #[arg(long, default_value_t = 100_000)]
+    certify_samples: usize,
     #[command(flatten)]
     viz: VizArgs,
     #[command(flatten)]
@@ -466,6 +480,7 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
         LossArg::Agpd => LossKind::Agpd,
         LossArg::Adds => LossKind::Adds,
         LossArg::Add => LossKind::Add,
+        LossArg::Gsd => LossKind::Gsd,
     };
     let opts = ValidationOptions {
         samples: a.samples,
@@ -760,7 +775,40 @@ fn run_bench(paths: &[PathBuf], repeat: usize) -> Result<ExitCode> {
         rayon::current_num_threads(),
         wall
     );
+    bench_certificate(&files, &opts, &pair)?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// The certificate's cost at 10⁵ samples on two threads: the shared sample set and graph
+/// (once per run), then the validation of each object's emitted loss (with the GSD fallback).
+fn bench_certificate(
+    files: &[PathBuf],
+    opts: &ReportOptions,
+    pool: &rayon::ThreadPool,
+) -> Result<()> {
+    use gpsym::validate::{certify, SampleSet, ValidationOptions};
+    use std::time::Instant;
+    let t = Instant::now();
+    let set = pool.install(|| SampleSet::shared(100_000, 12));
+    let t_set = t.elapsed().as_secs_f64();
+    let vopts = ValidationOptions::default();
+    let mut times = Vec::new();
+    let mut fallbacks = 0;
+    for f in files {
+        let an = gpsym::report::analyze_file(f, opts)?;
+        let t = Instant::now();
+        let c = pool.install(|| certify(&an, opts.gp.style, &vopts, &set))?;
+        times.push(t.elapsed().as_secs_f64());
+        fallbacks += usize::from(!c.rejected.is_empty());
+    }
+    times.sort_by(f64::total_cmp);
+    if let (Some(lo), Some(hi)) = (times.first(), times.last()) {
+        println!(
+            "certificate, 10^5 samples, 2 threads: sample set and graph {t_set:.2} s once per run; per object median {:.3} s, min {lo:.3} s, max {hi:.3} s ({fallbacks} fell back to GSD)",
+            times[times.len() / 2]
+        );
+    }
+    Ok(())
 }
 
 fn run_assets(out: &Path) -> Result<ExitCode> {
@@ -952,6 +1000,31 @@ fn report_failures(failed: &[ErrorEntry], total: usize) -> Option<ExitCode> {
     Some(ExitCode::from(2))
 }
 
+/// Puts a certificate into every report (one shared sample set and graph for all objects).
+/// A failed certification becomes that input's error (the batch goes on).
+fn certify_all(outcomes: &mut [Outcome<Analysed>], args: &AnalysisArgs, samples: usize) {
+    use gpsym::validate::{certify, SampleSet, ValidationOptions};
+    let style = match args.gp_style {
+        StyleArg::Paper => GpStyle::Paper,
+        StyleArg::Es6d => GpStyle::Es6d,
+    };
+    let set = SampleSet::shared(samples, 12);
+    let opts = ValidationOptions::default();
+    for o in outcomes.iter_mut() {
+        let Ok(an) = &mut o.result else { continue };
+        let t = std::time::Instant::now();
+        match certify(an, style, &opts, &set) {
+            Ok(c) => {
+                an.report
+                    .timings_ms
+                    .insert("certify".into(), t.elapsed().as_secs_f64() * 1e3);
+                an.report.certificate = Some(c);
+            }
+            Err(e) => o.result = Err(e),
+        }
+    }
+}
+
 fn write_json(target: &Path, value: &impl serde::Serialize) -> Result<()> {
     let text = serde_json::to_string_pretty(value)? + "\n";
     if target == Path::new("-") {
@@ -977,6 +1050,10 @@ fn run_analyze(a: AnalyzeArgs) -> Result<ExitCode> {
         if let Some(e) = gpsym::batch::first_error(&mut outcomes) {
             return Err(e.into());
         }
+    }
+    let certify = a.certify || (!a.no_certify && matches!(a.analysis.gp_style, StyleArg::Paper));
+    if certify {
+        certify_all(&mut outcomes, &a.analysis, a.certify_samples);
     }
     // The JSON keeps input order, with an error entry for each failed input.
     let entries: Vec<Entry<'_, gpsym::report::AnalyzeReport>> = outcomes
@@ -1061,6 +1138,32 @@ fn print_analysis(rep: &gpsym::report::AnalyzeReport) -> Result<()> {
         sizes.len(),
         sizes
     );
+    if let Some(c) = &rep.certificate {
+        let rejected: Vec<String> = c
+            .rejected
+            .iter()
+            .map(|r| {
+                format!(
+                    "{} {} rejected: {} of {} minima incorrect",
+                    r.construction, r.metric, r.incorrect_minima, r.minima
+                )
+            })
+            .collect();
+        outln!(
+            "    certificate: {} ({}) {}: {} of {} minima incorrect, {} samples{}",
+            c.metric,
+            c.construction,
+            if c.valid { "valid" } else { "NOT VALID" },
+            c.incorrect_minima,
+            c.minima,
+            c.samples,
+            if rejected.is_empty() {
+                String::new()
+            } else {
+                format!("; {}", rejected.join("; "))
+            }
+        );
+    }
     Ok(())
 }
 

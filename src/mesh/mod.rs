@@ -8,7 +8,9 @@
 //!   symmetry analysis works from.
 //! - [`find_meshes`], [`scan_meshes`]: every mesh file under a directory, recursively, in sorted
 //!   order, each file once (symlink loops are safe), non-regular files skipped and listed.
+//! - [`shapes`] (toy assets, prisms, pyramids) and [`families`] (the symmetry study's shapes).
 
+pub mod families;
 mod geometry;
 mod obj;
 mod pcd;

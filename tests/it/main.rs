@@ -12,6 +12,7 @@ mod fuzz_parsers;
 mod hostile;
 mod mesh_io;
 mod render_synth;
+mod symmetry_study;
 #[cfg(feature = "train")]
 mod train;
 #[cfg(feature = "wgpu")]
