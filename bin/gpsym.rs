@@ -2,6 +2,7 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
+use gpsym::batch::{stream_jsonl, JsonlSink, Shard, StreamSummary};
 use gpsym::bop::{compare, ModelsInfo};
 use gpsym::gp::{GpOptions, GpStyle};
 use gpsym::mesh::{find_meshes, Mesh};
@@ -148,10 +149,10 @@ struct ValidateArgs {
     #[arg(long, default_value_t = 12)]
     neighbours: usize,
     /// Write the JSON reports ('-' = stdout): an array, one report per object.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "jsonl")]
     json: Option<PathBuf>,
     /// Write PNG figures: the three panels and the Fig. 1 sweep (for several objects, a directory).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "jsonl")]
     png: Option<PathBuf>,
     /// An object known to have incorrect minima (a path suffix such as `obj_000027.ply`;
     /// repeatable): it does not fail the run, but it does when it no longer has any (stale).
@@ -160,18 +161,40 @@ struct ValidateArgs {
     #[command(flatten)]
     viz: VizArgs,
     #[command(flatten)]
+    batch: BatchArgs,
+    #[command(flatten)]
     analysis: AnalysisArgs,
+}
+
+#[derive(Args)]
+struct BatchArgs {
+    /// Stream the reports as JSON Lines to FILE: one line per mesh, appended and flushed as each
+    /// mesh finishes (in completion order); a mesh that fails is an error line
+    /// `{"source": …, "error": …}` and the run goes on (exit 1 at the end).
+    #[arg(long, value_name = "FILE")]
+    jsonl: Option<PathBuf>,
+    /// With --jsonl: keep FILE's lines and skip the meshes that have one (continue a killed run;
+    /// a torn last line is cut off).
+    #[arg(long, requires = "jsonl")]
+    resume: bool,
+    /// Only shard i of n (0-based) of the sorted inputs: the files at positions i, i+n, i+2n, …
+    #[arg(long, value_name = "i/n", value_parser = parse_shard)]
+    shard: Option<Shard>,
+}
+
+fn parse_shard(s: &str) -> std::result::Result<Shard, String> {
+    s.parse().map_err(|e: gpsym::Error| e.to_string())
 }
 
 #[derive(Args)]
 struct VizArgs {
     /// Write a rerun recording of every object to this .rrd file (open it with `rerun FILE`,
     /// rerun-sdk 0.36.3). Needs a build with `--features rerun`.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", conflicts_with = "jsonl")]
     rrd: Option<PathBuf>,
     /// Stream the recording to a running rerun viewer (host:port or a rerun+http:// URL; default
     /// rerun+http://127.0.0.1:9876/proxy). Needs a build with `--features rerun`.
-    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "")]
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "", conflicts_with = "jsonl")]
     connect: Option<String>,
 }
 
@@ -225,16 +248,18 @@ struct AnalyzeArgs {
     #[arg(required = true)]
     paths: Vec<PathBuf>,
     /// Write the JSON report ('-' = stdout): one object for one mesh, an array for several.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "jsonl")]
     json: Option<PathBuf>,
     /// Write a BOP models_info.json with the symmetries found.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "jsonl")]
     models_info: Option<PathBuf>,
     /// Compare with an existing models_info.json and print the agreement table (exit 1 on any disagreement).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "jsonl")]
     compare: Option<PathBuf>,
     #[command(flatten)]
     viz: VizArgs,
+    #[command(flatten)]
+    batch: BatchArgs,
     #[command(flatten)]
     analysis: AnalysisArgs,
 }
@@ -303,9 +328,8 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
     use gpsym::validate::{sweeps, validate_object_on, LossKind, SampleSet, ValidationOptions};
     #[allow(unused_mut, clippy::let_unit_value)]
     let mut viz = open_viz(&a.viz)?;
-    let files = collect_inputs(&a.paths)?;
+    let files = a.batch.select(collect_inputs(&a.paths)?);
     let json_stdout = a.json.as_deref() == Some(Path::new("-"));
-    let analysed = analyze_all(&files, &a.analysis, a.json.is_some())?;
     let loss = match a.metric {
         LossArg::Amgpd => LossKind::Amgpd,
         LossArg::Agpd => LossKind::Agpd,
@@ -317,6 +341,29 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
         neighbours: a.neighbours,
         ..ValidationOptions::for_loss(loss)
     };
+    if let Some(jsonl) = &a.batch.jsonl {
+        let ropts = streaming_report_options(&a.analysis)?;
+        let sink = JsonlSink::open(jsonl, a.batch.resume)?;
+        let set = SampleSet::new(opts.samples, opts.neighbours);
+        let (summary, bad) = stream_jsonl(
+            &files,
+            &sink,
+            |f| {
+                let an = gpsym::report::analyze_file(f, &ropts)?;
+                Ok(validate_object_on(&an, loss, &opts, &set)?.report)
+            },
+            |r: &gpsym::landscape::ValidateReport| {
+                let known = a.known_incorrect.iter().any(|k| r.source.ends_with(k.as_str()));
+                r.incorrect_minima > 0 && !known
+            },
+        )?;
+        let new_bad = bad.iter().filter(|b| **b).count();
+        if new_bad > 0 {
+            eprintln!("{new_bad} object(s) have incorrect minima (see {})", jsonl.display());
+        }
+        return Ok(stream_exit(&summary, jsonl, new_bad == 0));
+    }
+    let analysed = analyze_all(&files, &a.analysis, a.json.is_some())?;
     // One sample set and descent graph for every object; no progress bar in --json mode.
     let set = SampleSet::new(opts.samples, opts.neighbours);
     let pb = progress(analysed.len(), a.json.is_some(), "validate");
@@ -656,6 +703,41 @@ fn report_options(a: &AnalysisArgs, meshes: &[Mesh]) -> ReportOptions {
     }
 }
 
+impl BatchArgs {
+    /// The inputs of this shard (all of them without --shard).
+    fn select(&self, files: Vec<PathBuf>) -> Vec<PathBuf> {
+        match &self.shard {
+            Some(s) => s.select(&files),
+            None => files,
+        }
+    }
+}
+
+/// Report options for a streamed run, where each mesh is analysed on its own: the ES6D style's
+/// dataset-wide radius cannot come from the inputs then, it must be given.
+fn streaming_report_options(a: &AnalysisArgs) -> Result<ReportOptions> {
+    if matches!(a.gp_style, StyleArg::Es6d) && a.gp_radius.is_none() {
+        bail!("--jsonl with --gp-style es6d needs --gp-radius: the dataset-wide radius (mean half-diagonal over all inputs) cannot be computed while streaming one mesh at a time");
+    }
+    Ok(report_options(a, &[]))
+}
+
+/// Prints a streamed run's counts; exit 1 when a mesh failed or `ok` is false.
+fn stream_exit(s: &StreamSummary, jsonl: &Path, ok: bool) -> ExitCode {
+    eprintln!(
+        "{}: {} line(s) written, {} error line(s), {} mesh(es) already there (--resume)",
+        jsonl.display(),
+        s.written,
+        s.errors,
+        s.skipped
+    );
+    if s.errors == 0 && ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    }
+}
+
 /// Loads and analyses every input in parallel; results in input order.
 fn analyze_all(files: &[PathBuf], args: &AnalysisArgs, quiet: bool) -> Result<Vec<Analysed>> {
     let pb = progress(files.len() * 2, quiet, "analyze");
@@ -699,7 +781,18 @@ fn fmt_vec(v: &[f64; 3]) -> String {
 fn run_analyze(a: AnalyzeArgs) -> Result<ExitCode> {
     #[allow(unused_mut, clippy::let_unit_value)]
     let mut viz = open_viz(&a.viz)?;
-    let files = collect_inputs(&a.paths)?;
+    let files = a.batch.select(collect_inputs(&a.paths)?);
+    if let Some(jsonl) = &a.batch.jsonl {
+        let opts = streaming_report_options(&a.analysis)?;
+        let sink = JsonlSink::open(jsonl, a.batch.resume)?;
+        let (summary, _) = stream_jsonl(
+            &files,
+            &sink,
+            |f| Ok(gpsym::report::analyze_file(f, &opts)?.report),
+            |_: &gpsym::report::AnalyzeReport| (),
+        )?;
+        return Ok(stream_exit(&summary, jsonl, true));
+    }
     let json_stdout = a.json.as_deref() == Some(Path::new("-"));
     let results = analyze_all(&files, &a.analysis, json_stdout)?;
     #[cfg(feature = "rerun")]

@@ -13,6 +13,7 @@
 //! - [`metric`]: AGPD, MGPD, ADD, ADD-S, MSSD, rotation / translation error.
 //! - [`so3`]: super-Fibonacci and Hopf-grid samplers, covering radius, neighbour graph.
 //! - [`landscape`]: a distance over SO(3), greedy descent, minima and their classification.
+//! - [`batch`]: JSON Lines streaming, `--resume` and `--shard` for dataset-scale runs.
 //! - [`bop`]: BOP `models_info.json` symmetries.
 //! - [`report`]: the JSON report of `gpsym analyze`.
 //! - [`render`]: CPU rasteriser for synthetic RGB-D images with instance masks.
@@ -23,6 +24,7 @@
 //!   validations, with a blueprint.
 #![warn(missing_docs)]
 
+pub mod batch;
 pub mod bop;
 pub mod data;
 pub mod error;
@@ -30,6 +32,7 @@ pub mod gp;
 pub mod landscape;
 pub mod mesh;
 pub mod metric;
+#[cfg(feature = "plot")]
 pub mod plot;
 pub mod render;
 pub mod report;

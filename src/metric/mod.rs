@@ -7,7 +7,8 @@
 //! - grouped primitives (reference doc §1.4): [`agpd`], [`mgpd`], [`amgpd`] (dispatch on
 //!   [`GroupedPrimitives::metric`](crate::gp::GroupedPrimitives));
 //! - BOP / PoseCNN errors (§5.2, §6.3): [`add`], [`adds`] (BOP `adi` direction, GT → estimate),
-//!   [`adds_directed`] (either direction; the ES6D evaluator's is estimate → GT), [`mssd`],
+//!   [`adds_directed`] (either direction; the ES6D evaluator's is estimate → GT), [`ModelIndex`]
+//!   (the model points' k-d tree, reused over many poses), [`mssd`],
 //!   [`rotation_error_rad`], [`translation_error`];
 //! - symmetry sets for MSSD (§6.2): [`bop_symmetry_transforms`] (bop_toolkit
 //!   `get_symmetry_transformations`), [`discrete_symmetry_isometry`], [`nearest_rotation`];
@@ -25,5 +26,5 @@ pub use bop_symmetries::{bop_symmetry_transforms, discrete_symmetry_isometry, ne
 pub use gp::{agpd, agpd_batch, amgpd, amgpd_batch, mgpd, mgpd_batch, rotation_about};
 pub use points::{
     add, add_batch, adds, adds_batch, adds_directed, mssd, mssd_batch, rotation_error_rad,
-    translation_error,
+    translation_error, ModelIndex,
 };

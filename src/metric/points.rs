@@ -84,19 +84,66 @@ pub fn adds_directed(
     from: &Isometry3<f64>,
     to: &Isometry3<f64>,
 ) -> f64 {
-    if points_in_model.is_empty() {
-        return 0.0;
+    ModelIndex::new(points_in_model.to_vec()).adds_directed(from, to)
+}
+
+/// Model points with their nearest-point k-d tree, built once and reused for many poses (the
+/// single-pose [`adds`] builds it on every call; 10⁴ poses should not).
+///
+/// # Examples
+///
+/// ```
+/// use approx::assert_relative_eq;
+/// use gpsym::metric::{adds, ModelIndex};
+/// use nalgebra::{Isometry3, Point3};
+///
+/// let points: Vec<Point3<f64>> = (0..100).map(|i| Point3::new(i as f64, 0.0, 0.0)).collect();
+/// let index = ModelIndex::new(points.clone());
+/// let est = Isometry3::translation(0.0, 0.5, 0.0);
+/// let gt = Isometry3::identity();
+/// assert_relative_eq!(index.adds(&gt, &est), adds(&points, &gt, &est), epsilon = 1e-12);
+/// ```
+pub struct ModelIndex {
+    points: Vec<Point3<f64>>,
+    index: NearestF64,
+}
+
+impl ModelIndex {
+    /// Indexes `points_in_model`.
+    pub fn new(points_in_model: Vec<Point3<f64>>) -> ModelIndex {
+        let index = NearestF64::new(points_in_model.iter().map(|p| [p.x, p.y, p.z]).collect());
+        ModelIndex {
+            points: points_in_model,
+            index,
+        }
     }
-    let index = NearestF64::new(points_in_model.iter().map(|p| [p.x, p.y, p.z]).collect());
-    let relative = to.inv_mul(from);
-    let s: f64 = points_in_model
-        .par_iter()
-        .map(|x| {
-            let y = relative * x;
-            index.distance(&[y.x, y.y, y.z])
-        })
-        .sum();
-    s / points_in_model.len() as f64
+
+    /// The indexed model points.
+    pub fn points(&self) -> &[Point3<f64>] {
+        &self.points
+    }
+
+    /// [`adds_directed`] on these points.
+    pub fn adds_directed(&self, from: &Isometry3<f64>, to: &Isometry3<f64>) -> f64 {
+        if self.points.is_empty() {
+            return 0.0;
+        }
+        let relative = to.inv_mul(from);
+        let s: f64 = self
+            .points
+            .par_iter()
+            .map(|x| {
+                let y = relative * x;
+                self.index.distance(&[y.x, y.y, y.z])
+            })
+            .sum();
+        s / self.points.len() as f64
+    }
+
+    /// [`adds`] (BOP `adi`, GT → estimate) on these points.
+    pub fn adds(&self, gt: &Isometry3<f64>, est: &Isometry3<f64>) -> f64 {
+        self.adds_directed(gt, est)
+    }
 }
 
 /// ADD-S (BOP `adi` direction): mean over the GT-posed points of the distance to the nearest

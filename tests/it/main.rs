@@ -7,6 +7,8 @@ mod common;
 
 mod analyze_real;
 mod analyze_toys;
+#[cfg(all(feature = "cli", feature = "plot"))]
+mod batch_cli;
 mod cat2_gp;
 mod mesh_io;
 mod render_synth;

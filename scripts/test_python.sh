@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# The Python package's tests: a virtualenv (default $CARGO_TARGET_DIR/pyvenv or target/pyvenv, or
+# the directory given as $1), the README's `pip install ./python` (a maturin release build in the
+# workspace's target dir, so a warm target dir rebuilds only the changed crates), pytest and Ray,
+# then python/tests. The comparisons with the CLI use $GPSYM_BIN, else target/{release,debug}/gpsym,
+# built here (dev profile) when absent. The real-data tests read ../shared (or $GPSYM_SHARED).
+#
+# torch is not installed by default: PyPI's Linux wheel pulls the CUDA libraries (several GB).
+# GPSYM_TEST_TORCH=1 installs it and makes the torch tests required (else they are skipped).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+VENV="${1:-${CARGO_TARGET_DIR:-target}/pyvenv}"
+PY="${PYTHON:-python3}"
+[ -x "$VENV/bin/python" ] || "$PY" -m venv "$VENV"
+PIP=("$VENV/bin/python" -m pip -q --disable-pip-version-check)
+"${PIP[@]}" install pytest numpy "ray>=2.9"
+REQUIRE="ray"
+if [ "${GPSYM_TEST_TORCH:-0}" = 1 ]; then
+    "${PIP[@]}" install torch
+    REQUIRE="ray,torch"
+fi
+t0=$(date +%s)
+"${PIP[@]}" install --force-reinstall --no-deps ./python
+echo "wheel build + install: $(( $(date +%s) - t0 )) s" >&2
+TARGET="${CARGO_TARGET_DIR:-target}"
+if [ -z "${GPSYM_BIN:-}" ] && [ ! -x "$TARGET/release/gpsym" ] && [ ! -x "$TARGET/debug/gpsym" ]; then
+    cargo build --bin gpsym
+fi
+export GPSYM_TEST_REQUIRE="$REQUIRE"
+exec "$VENV/bin/python" -m pytest -q python/tests "$@"
