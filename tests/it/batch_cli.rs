@@ -109,10 +109,10 @@ fn killed_analyze_run_resumes_without_lost_or_duplicated_lines() {
         .arg("--resume")
         .output()
         .expect("run");
-    // The broken mesh is an error line, so the run exits 1 after writing everything.
-    assert_eq!(
-        resumed.status.code(),
-        Some(1),
+    // Exit 1 when this run wrote the broken mesh's error line (it sorts first, so the killed
+    // run usually wrote it already), else 0.
+    assert!(
+        matches!(resumed.status.code(), Some(0 | 1)),
         "{}",
         String::from_utf8_lossy(&resumed.stderr)
     );
@@ -140,8 +140,19 @@ fn assert_shards_union_is_unsharded(subcommand: &[&str], n_meshes: usize, n_shar
             cmd.args(["--shard", &s]);
         }
         let o = cmd.output().expect("run gpsym");
-        assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stderr));
-        lines_by_source(out)
+        let lines = lines_by_source(out);
+        // Exit 1 exactly when the run holds the broken mesh's error line (or, for validate, an
+        // object with incorrect minima).
+        let bad = lines.values().any(|v| {
+            v.get("error").is_some() || v["incorrect_minima"].as_u64().is_some_and(|n| n > 0)
+        });
+        assert_eq!(
+            o.status.code(),
+            Some(if bad { 1 } else { 0 }),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        lines
     };
     let whole = run(&tmp.path().join("all.jsonl"), None);
     assert_eq!(whole.keys().cloned().collect::<Vec<_>>(), sources(&all));
