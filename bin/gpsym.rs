@@ -353,13 +353,19 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
                 Ok(validate_object_on(&an, loss, &opts, &set)?.report)
             },
             |r: &gpsym::landscape::ValidateReport| {
-                let known = a.known_incorrect.iter().any(|k| r.source.ends_with(k.as_str()));
+                let known = a
+                    .known_incorrect
+                    .iter()
+                    .any(|k| r.source.ends_with(k.as_str()));
                 r.incorrect_minima > 0 && !known
             },
         )?;
         let new_bad = bad.iter().filter(|b| **b).count();
         if new_bad > 0 {
-            eprintln!("{new_bad} object(s) have incorrect minima (see {})", jsonl.display());
+            eprintln!(
+                "{new_bad} object(s) have incorrect minima (see {})",
+                jsonl.display()
+            );
         }
         return Ok(stream_exit(&summary, jsonl, new_bad == 0));
     }

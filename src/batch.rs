@@ -125,9 +125,7 @@ impl JsonlSink {
             .rposition(|&b| b == b'\n')
             .map_or(0, |i| i + 1);
         let done = done_sources(&existing[..complete]).map_err(|(line, m)| {
-            ferr(format!(
-                "line {line}: {m} (not a gpsym JSON Lines file?)"
-            ))
+            ferr(format!("line {line}: {m} (not a gpsym JSON Lines file?)"))
         })?;
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|e| ferr(e.to_string()))?;

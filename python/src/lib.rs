@@ -22,7 +22,12 @@ use pyo3::prelude::*;
 use std::path::PathBuf;
 use std::sync::Arc;
 
-create_exception!(_gpsym, GpsymError, PyException, "Base class of every gpsym error.");
+create_exception!(
+    _gpsym,
+    GpsymError,
+    PyException,
+    "Base class of every gpsym error."
+);
 create_exception!(
     _gpsym,
     MeshError,
@@ -35,7 +40,12 @@ create_exception!(
     GpsymError,
     "Another input file cannot be read or parsed."
 );
-create_exception!(_gpsym, WriteError, GpsymError, "An output cannot be written.");
+create_exception!(
+    _gpsym,
+    WriteError,
+    GpsymError,
+    "An output cannot be written."
+);
 create_exception!(
     _gpsym,
     InvalidOptionError,
@@ -233,7 +243,12 @@ impl Analysis {
 
     /// `n` area-weighted surface samples (the points `gpsym validate` uses for ADD / ADD-S).
     #[pyo3(signature = (n=1000, seed=0xadd5))]
-    fn surface_points<'py>(&self, py: Python<'py>, n: usize, seed: u64) -> Bound<'py, PyArray2<f64>> {
+    fn surface_points<'py>(
+        &self,
+        py: Python<'py>,
+        n: usize,
+        seed: u64,
+    ) -> Bound<'py, PyArray2<f64>> {
         let inner = Arc::clone(&self.inner);
         let pts = py.detach(move || inner.mesh.sample_surface(n, seed).points);
         points_array(&pts).into_pyarray(py)

@@ -23,8 +23,11 @@ fn write_meshes(dir: &Path, n: usize) -> Vec<PathBuf> {
         paths.push(p);
     }
     let broken = dir.join("broken.ply");
-    std::fs::write(&broken, "ply\nformat ascii 1.0\nelement vertex 3\nend_header\n1 2\n")
-        .expect("write broken");
+    std::fs::write(
+        &broken,
+        "ply\nformat ascii 1.0\nelement vertex 3\nend_header\n1 2\n",
+    )
+    .expect("write broken");
     paths.push(broken);
     paths.sort();
     paths
@@ -121,10 +124,15 @@ fn killed_analyze_run_resumes_without_lost_or_duplicated_lines() {
     assert_eq!(line_count(&out), all.len());
     let broken = &lines[&meshes.join("broken.ply").display().to_string()];
     assert!(
-        broken["error"].as_str().is_some_and(|e| e.contains("broken.ply")),
+        broken["error"]
+            .as_str()
+            .is_some_and(|e| e.contains("broken.ply")),
         "{broken}"
     );
-    assert!(lines.values().filter(|v| v.get("error").is_none()).all(|v| v["category"].is_u64()));
+    assert!(lines
+        .values()
+        .filter(|v| v.get("error").is_none())
+        .all(|v| v["category"].is_u64()));
 }
 
 /// The shards' lines together are exactly the unsharded run's lines (timings aside).
