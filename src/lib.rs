@@ -13,16 +13,22 @@
 //! - [`metric`]: AGPD, MGPD, ADD, ADD-S, MSSD, rotation / translation error.
 //! - [`so3`]: super-Fibonacci and Hopf-grid samplers, covering radius, neighbour graph.
 //! - [`landscape`]: a distance over SO(3), greedy descent, minima and their classification.
-//! - [`batch`]: JSON Lines streaming, `--resume` and `--shard` for dataset-scale runs.
 //! - [`bop`]: BOP `models_info.json` symmetries.
 //! - [`report`]: the JSON report of `gpsym analyze`.
+//! - [`batch`]: batches that survive a bad file (per-input outcomes, JSON error entries).
+//! - [`stream`]: JSON Lines streaming, `--resume` and `--shard` for dataset-scale runs.
 //! - [`render`]: CPU rasteriser for synthetic RGB-D images with instance masks.
 //! - [`data`]: ES6D training crops from BOP scenes, and their augmentation.
 //! - [`synth`]: the synthetic BOP dataset generator of `gpsym synth`.
 //! - `train` (feature `train`, GPUs with `wgpu`): the XYZNet trainer, its losses and evaluation.
 //! - `viz` (feature `rerun`): rerun recordings (`.rrd` or a live viewer) of analyses and
 //!   validations, with a blueprint.
-#![warn(missing_docs)]
+#![deny(missing_docs)]
+// Library code returns errors; unit tests (cfg(test)) may unwrap.
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
 
 pub mod batch;
 pub mod bop;
@@ -37,6 +43,7 @@ pub mod plot;
 pub mod render;
 pub mod report;
 pub mod so3;
+pub mod stream;
 pub mod symmetry;
 pub mod synth;
 #[cfg(feature = "train")]
