@@ -16,6 +16,7 @@
 //! - [`bop`]: BOP `models_info.json` symmetries.
 //! - [`report`]: the JSON report of `gpsym analyze`.
 //! - [`batch`]: batches that survive a bad file (per-input outcomes, JSON error entries).
+//! - [`stream`]: JSON Lines streaming, `--resume` and `--shard` for dataset-scale runs.
 //! - [`render`]: CPU rasteriser for synthetic RGB-D images with instance masks.
 //! - [`data`]: ES6D training crops from BOP scenes, and their augmentation.
 //! - [`synth`]: the synthetic BOP dataset generator of `gpsym synth`.
@@ -37,10 +38,12 @@ pub mod gp;
 pub mod landscape;
 pub mod mesh;
 pub mod metric;
+#[cfg(feature = "plot")]
 pub mod plot;
 pub mod render;
 pub mod report;
 pub mod so3;
+pub mod stream;
 pub mod symmetry;
 pub mod synth;
 #[cfg(feature = "train")]
