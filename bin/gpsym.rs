@@ -176,12 +176,6 @@ struct VizArgs {
 }
 
 #[derive(Clone, Copy, ValueEnum)]
-enum UnitArg {
-    Mm,
-    M,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
 enum StyleArg {
     /// The paper's construction (default).
     Paper,
@@ -200,9 +194,22 @@ struct AnalysisArgs {
     /// Sampling seed (results are deterministic for a seed).
     #[arg(long, default_value_t = 7)]
     seed: u64,
-    /// Length unit of the inputs (default: guessed from the size, and said so in the report).
-    #[arg(long, value_enum)]
-    unit: Option<UnitArg>,
+    /// Length unit of the inputs: mm, cm, m, in, or a number (millimetres per mesh unit).
+    /// It sets the unit of the BOP output (models_info.json is in mm) and of `--abs-tolerance-mm`;
+    /// the symmetries found do not depend on it. Default: guessed from the size, and said so.
+    #[arg(long, value_parser = parse_unit)]
+    unit: Option<Unit>,
+    /// An absolute tolerance floor in mm for the symmetry test (needs --unit): scanned meshes
+    /// whose deviations are known in mm (YCB-V: 1.5). Default: none, every tolerance is
+    /// relative to the object or estimated from its surface.
+    #[arg(long, value_parser = non_negative_f64)]
+    abs_tolerance_mm: Option<f64>,
+    /// The tolerance floor is at least this × the surface noise estimated from the mesh.
+    #[arg(long, default_value_t = 4.0, value_parser = non_negative_f64)]
+    noise_factor: f64,
+    /// A relative tolerance floor, as a fraction of the diameter.
+    #[arg(long, default_value_t = 0.0, value_parser = non_negative_f64)]
+    rel_floor: f64,
     /// Grouped-primitive style.
     #[arg(long, value_enum, default_value_t = StyleArg::Paper)]
     gp_style: StyleArg,
@@ -368,11 +375,7 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
                 "rotation angle (deg)",
                 &format!(
                     "distance ({})",
-                    if an.report.unit == Unit::Mm {
-                        "mm"
-                    } else {
-                        "m"
-                    }
+                    an.report.unit.symbol()
                 ),
             )?;
         }
@@ -611,6 +614,11 @@ fn progress(n: usize, quiet: bool, what: &str) -> ProgressBar {
     pb
 }
 
+/// A length unit (clap value parser): mm, cm, m, in, or millimetres per unit.
+fn parse_unit(s: &str) -> std::result::Result<Unit, String> {
+    s.parse::<Unit>().map_err(|e| e.to_string())
+}
+
 /// A finite number ≥ 0 (clap value parser).
 fn non_negative_f64(s: &str) -> std::result::Result<f64, String> {
     match s.parse::<f64>() {
@@ -640,6 +648,10 @@ fn report_options(a: &AnalysisArgs, meshes: &[Mesh]) -> ReportOptions {
             rho: a.rho,
             max_order: a.max_order,
             seed: a.seed,
+            rel_floor: a.rel_floor,
+            noise_factor: a.noise_factor,
+            abs_floor_mm: a.abs_tolerance_mm,
+            mm_per_unit: a.unit.map(Unit::to_mm),
             ..AnalysisOptions::default()
         },
         gp: GpOptions {
@@ -649,10 +661,7 @@ fn report_options(a: &AnalysisArgs, meshes: &[Mesh]) -> ReportOptions {
             discrete_tip_min_ratio: a.tip_min_ratio,
             ..GpOptions::default()
         },
-        unit: a.unit.map(|u| match u {
-            UnitArg::Mm => Unit::Mm,
-            UnitArg::M => Unit::M,
-        }),
+        unit: a.unit,
     }
 }
 
@@ -729,7 +738,7 @@ fn run_analyze(a: AnalyzeArgs) -> Result<ExitCode> {
                 rep.category_name,
                 rep.gp.metric,
                 rep.diameter,
-                if rep.unit == Unit::Mm { "mm" } else { "m" },
+                rep.unit.symbol(),
                 if rep.unit_guessed {
                     " (unit guessed from size)"
                 } else {

@@ -12,13 +12,24 @@ use std::path::Path;
 use std::time::Instant;
 
 /// Length unit of a mesh.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
+///
+/// Serialised as `"mm"`, `"cm"`, `"m"`, `"in"`, or a bare number (millimetres per mesh unit) for a
+/// numeric scale. The unit converts lengths for the BOP output only: the symmetry analysis works
+/// in units of the object's diameter and does not depend on it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Unit {
     /// Millimetres (BOP models).
     Mm,
+    /// Centimetres.
+    Cm,
     /// Metres.
     M,
+    /// Inches (25.4 mm).
+    In,
+    /// Any other unit, given as millimetres per mesh unit.
+    #[serde(untagged)]
+    MmPer(f64),
 }
 
 impl Unit {
@@ -26,17 +37,67 @@ impl Unit {
     pub fn to_mm(self) -> f64 {
         match self {
             Unit::Mm => 1.0,
+            Unit::Cm => 10.0,
             Unit::M => 1000.0,
+            Unit::In => 25.4,
+            Unit::MmPer(s) => s,
+        }
+    }
+
+    /// The unit's name: `mm`, `cm`, `m`, `in`, or `mesh unit` for a numeric scale.
+    pub fn name(self) -> &'static str {
+        match self {
+            Unit::Mm => "mm",
+            Unit::Cm => "cm",
+            Unit::M => "m",
+            Unit::In => "in",
+            Unit::MmPer(_) => "mesh unit",
+        }
+    }
+
+    /// The unit's symbol (`mm`, `cm`, `m`, `in`), or `×<mm per unit> mm` for a numeric scale.
+    pub fn symbol(self) -> String {
+        match self {
+            Unit::MmPer(s) => format!("×{s} mm"),
+            u => u.name().into(),
         }
     }
 
     /// The unit guessed from an object's diameter: objects handled in pose estimation are
-    /// 1 cm – 2 m, so a diameter above 5 reads as millimetres.
+    /// 1 cm – 2 m, so a diameter above 5 reads as millimetres. Used for the report's lengths
+    /// only (`unit_guessed: true`), never for a tolerance.
     pub fn guess(diameter: f64) -> Unit {
         if diameter > 5.0 {
             Unit::Mm
         } else {
             Unit::M
+        }
+    }
+}
+
+impl std::str::FromStr for Unit {
+    type Err = crate::Error;
+
+    /// `mm`, `cm`, `m`, `in` (or `inch`), or a finite number > 0: millimetres per mesh unit.
+    ///
+    /// ```
+    /// use gpsym::report::Unit;
+    /// assert_eq!("cm".parse::<Unit>().unwrap().to_mm(), 10.0);
+    /// assert_eq!("0.001".parse::<Unit>().unwrap().to_mm(), 0.001);
+    /// assert!("furlong".parse::<Unit>().is_err());
+    /// ```
+    fn from_str(s: &str) -> Result<Unit> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "mm" => Ok(Unit::Mm),
+            "cm" => Ok(Unit::Cm),
+            "m" => Ok(Unit::M),
+            "in" | "inch" => Ok(Unit::In),
+            t => match t.parse::<f64>() {
+                Ok(x) if x.is_finite() && x > 0.0 => Ok(Unit::MmPer(x)),
+                _ => Err(crate::Error::InvalidOption(format!(
+                    "unit '{s}': expected mm, cm, m, in, or a number > 0 (millimetres per mesh unit)"
+                ))),
+            },
         }
     }
 }
@@ -93,6 +154,12 @@ pub struct AnalyzeReport {
     pub centroid_kind: crate::mesh::CentroidKind,
     /// Largest vertex distance.
     pub diameter: f64,
+    /// Estimated surface noise, as a fraction of the diameter (the median RMS scatter of the
+    /// surface about local planes 2.5 % of d across).
+    pub surface_noise: f64,
+    /// The tolerance floor the symmetry criteria used, as a fraction of the diameter: the
+    /// largest of the relative floor, 4 × the surface noise, and an explicit absolute floor.
+    pub tolerance_floor: f64,
     /// The paper's category (0 = asymmetric).
     pub category: u8,
     /// Its name.
@@ -203,7 +270,12 @@ pub fn analyze_file(path: &Path, opts: &ReportOptions) -> Result<Analysed> {
 /// Analyses and reports an already loaded mesh.
 pub fn analyze_mesh(mesh: Mesh, opts: &ReportOptions, t_load_ms: f64) -> Result<Analysed> {
     let t1 = Instant::now();
-    let symmetry = analyze(&mesh, &opts.analysis)?;
+    // The unit reaches the analysis (for an explicit absolute tolerance only).
+    let mut analysis = opts.analysis.clone();
+    if analysis.mm_per_unit.is_none() {
+        analysis.mm_per_unit = opts.unit.map(Unit::to_mm);
+    }
+    let symmetry = analyze(&mesh, &analysis)?;
     let t_sym = t1.elapsed().as_secs_f64() * 1e3;
     let t2 = Instant::now();
     let gp = GroupedPrimitives::build(&mesh, &symmetry, &opts.gp);
@@ -233,6 +305,8 @@ pub fn analyze_mesh(mesh: Mesh, opts: &ReportOptions, t_load_ms: f64) -> Result<
         centroid: arr(&symmetry.centroid.coords).map(r9),
         centroid_kind: symmetry.centroid_kind,
         diameter: r9(symmetry.diameter),
+        surface_noise: r9(symmetry.surface_noise),
+        tolerance_floor: r9(symmetry.tolerance_floor),
         category: symmetry.category.number(),
         category_name: symmetry.category.name().to_string(),
         symmetries: symmetry

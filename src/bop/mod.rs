@@ -181,50 +181,134 @@ pub struct CompareRow {
     pub reference_category: u8,
     /// Category found.
     pub category: u8,
-    /// Discrete symmetries in the reference / found.
+    /// Non-identity elements of the reference's discrete group (closed; modulo the continuous
+    /// rotation when there is a continuous axis).
     pub reference_discrete: usize,
-    /// Discrete symmetries found.
+    /// The same count for the symmetries found.
     pub discrete: usize,
-    /// Largest angle between a reference discrete rotation and the nearest found one (deg).
+    /// Largest angle from an element of either discrete group to the nearest element of the
+    /// other side's symmetry set (deg; modulo the continuous rotation where there is one).
     pub discrete_error_deg: Option<f64>,
     /// Angle between the reference continuous axis and the found one (deg).
     pub continuous_axis_error_deg: Option<f64>,
-    /// Category, counts and angles all agree (continuous ≤ 2°, discrete ≤ 3°).
+    /// Category, groups and angles all agree (continuous ≤ 2°, discrete ≤ 3°).
     pub agrees: bool,
 }
 
-/// Compares found symmetries (as a [`ModelsInfo`]) with a reference annotation.
+/// An annotation's symmetries as a group: the discrete rotations closed under composition (about
+/// the origin; BOP's translations only place the axes) and the continuous axes.
+#[derive(Debug, Clone)]
+struct AnnotatedGroup {
+    /// The closed discrete part, identity first; modulo the continuous rotation when there is
+    /// one continuous axis. `None` when the listed rotations do not close into a finite group.
+    discrete: Option<Vec<UnitQuaternion<f64>>>,
+    /// The continuous axes (unit).
+    continuous: Vec<Vector3<f64>>,
+}
+
+/// Elements closer than this (rad) are one element of a closed group.
+const SAME_ELEMENT_RAD: f64 = 0.035;
+/// A closure larger than this is not a finite rotation group within tolerance.
+const MAX_GROUP: usize = 240;
+
+impl AnnotatedGroup {
+    fn of(info: &ObjectInfo) -> AnnotatedGroup {
+        let axis = |c: &BopContinuous| Vector3::new(c.axis[0], c.axis[1], c.axis[2]).normalize();
+        let continuous: Vec<Vector3<f64>> =
+            info.symmetries_continuous.iter().flatten().map(axis).collect();
+        let generators: Vec<UnitQuaternion<f64>> = info
+            .symmetries_discrete
+            .iter()
+            .flatten()
+            .filter_map(|m| rotation_of(m))
+            .collect();
+        let circle = (continuous.len() == 1).then(|| continuous[0]);
+        AnnotatedGroup {
+            discrete: close(&generators, circle.as_ref()),
+            continuous,
+        }
+    }
+
+    /// Angle (rad) from `r` to the nearest element of this side's symmetry set.
+    fn distance_rad(&self, r: &UnitQuaternion<f64>) -> f64 {
+        let set = crate::symmetry::SymmetrySet {
+            center: nalgebra::Point3::origin(),
+            discrete: self
+                .discrete
+                .clone()
+                .unwrap_or_else(|| vec![UnitQuaternion::identity()]),
+            continuous_axis: (self.continuous.len() == 1)
+                .then(|| nalgebra::Unit::new_normalize(self.continuous[0])),
+            spherical: self.continuous.len() >= 2,
+        };
+        set.distance_rad(r)
+    }
+}
+
+/// Closes `generators` into a group, elements merged within [`SAME_ELEMENT_RAD`] — modulo the
+/// rotations about `circle` when given (so every flip perpendicular to a continuous axis is one
+/// element). `None` when the closure exceeds [`MAX_GROUP`] elements.
+fn close(
+    generators: &[UnitQuaternion<f64>],
+    circle: Option<&Vector3<f64>>,
+) -> Option<Vec<UnitQuaternion<f64>>> {
+    let same = |a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>| match circle {
+        None => a.angle_to(b) < SAME_ELEMENT_RAD,
+        Some(e) => {
+            let set = crate::symmetry::SymmetrySet {
+                center: nalgebra::Point3::origin(),
+                discrete: vec![*b],
+                continuous_axis: Some(nalgebra::Unit::new_normalize(*e)),
+                spherical: false,
+            };
+            set.distance_rad(a) < SAME_ELEMENT_RAD
+        }
+    };
+    let mut elements = vec![UnitQuaternion::identity()];
+    let mut frontier = elements.clone();
+    while !frontier.is_empty() {
+        let mut next = Vec::new();
+        for e in &frontier {
+            for g in generators {
+                let p = g * e;
+                if !elements.iter().any(|x| same(&p, x)) {
+                    elements.push(p);
+                    next.push(p);
+                    if elements.len() > MAX_GROUP {
+                        return None;
+                    }
+                }
+            }
+        }
+        frontier = next;
+    }
+    Some(elements)
+}
+
+/// Compares found symmetries (as a [`ModelsInfo`]) with a reference annotation, as groups: both
+/// sides' discrete rotations are closed into groups, and each element of either group must lie
+/// within 3° of the other side's symmetry set (for a continuous axis, modulo the rotation about
+/// it: a flip about any perpendicular axis is the same symmetry). The continuous axes must agree
+/// within 2° and the categories must be equal.
 pub fn compare(found: &ModelsInfo, reference: &ModelsInfo) -> Vec<CompareRow> {
     let mut rows = Vec::new();
     for (id, f) in &found.objects {
         let Some(r) = reference.objects.get(id) else {
             continue;
         };
-        let fd: Vec<UnitQuaternion<f64>> = f
-            .symmetries_discrete
-            .iter()
-            .flatten()
-            .filter_map(|m| rotation_of(m))
-            .collect();
-        let rd: Vec<UnitQuaternion<f64>> = r
-            .symmetries_discrete
-            .iter()
-            .flatten()
-            .filter_map(|m| rotation_of(m))
-            .collect();
-        let discrete_error_deg = (!rd.is_empty() && !fd.is_empty()).then(|| {
-            rd.iter()
-                .map(|q| {
-                    fd.iter()
-                        .map(|p| q.angle_to(p))
-                        .fold(f64::INFINITY, f64::min)
-                })
+        let (fg, rg) = (AnnotatedGroup::of(f), AnnotatedGroup::of(r));
+        let worst_to = |from: &AnnotatedGroup, to: &AnnotatedGroup| {
+            from.discrete
+                .iter()
+                .flatten()
+                .map(|q| to.distance_rad(q))
                 .fold(0.0, f64::max)
-                .to_degrees()
-        });
-        let axis = |c: &BopContinuous| Vector3::new(c.axis[0], c.axis[1], c.axis[2]).normalize();
-        let fc: Vec<Vector3<f64>> = f.symmetries_continuous.iter().flatten().map(axis).collect();
-        let rc: Vec<Vector3<f64>> = r.symmetries_continuous.iter().flatten().map(axis).collect();
+        };
+        let count = |g: &AnnotatedGroup| g.discrete.as_ref().map_or(0, |d| d.len() - 1);
+        let (n_f, n_r) = (count(&fg), count(&rg));
+        let discrete_error_deg = (n_f > 0 || n_r > 0)
+            .then(|| worst_to(&rg, &fg).max(worst_to(&fg, &rg)).to_degrees());
+        let (fc, rc) = (&fg.continuous, &rg.continuous);
         let continuous_axis_error_deg = (!rc.is_empty() && !fc.is_empty()).then(|| {
             rc.iter()
                 .map(|a| {
@@ -236,21 +320,96 @@ pub fn compare(found: &ModelsInfo, reference: &ModelsInfo) -> Vec<CompareRow> {
                 .to_degrees()
         });
         let (rcat, fcat) = (category_of(r), category_of(f));
-        let agrees = rcat == fcat
-            && rd.len() == fd.len()
-            && rc.len() == fc.len()
+        let closed = fg.discrete.is_some() && rg.discrete.is_some();
+        let agrees = closed
+            && rcat == fcat
+            && n_f == n_r
+            && rc.len().min(2) == fc.len().min(2)
             && discrete_error_deg.is_none_or(|e| e <= 3.0)
             && continuous_axis_error_deg.is_none_or(|e| e <= 2.0);
         rows.push(CompareRow {
             obj_id: *id,
             reference_category: rcat,
             category: fcat,
-            reference_discrete: rd.len(),
-            discrete: fd.len(),
+            reference_discrete: n_r,
+            discrete: n_f,
             discrete_error_deg,
             continuous_axis_error_deg,
             agrees,
         });
     }
     rows
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::report::BopContinuous;
+
+    fn info(discrete: &[UnitQuaternion<f64>], continuous: &[[f64; 3]]) -> ObjectInfo {
+        let m = |q: &UnitQuaternion<f64>| {
+            let r = q.to_rotation_matrix();
+            let mut v = vec![0.0; 16];
+            for i in 0..3 {
+                for j in 0..3 {
+                    v[4 * i + j] = r[(i, j)];
+                }
+            }
+            v[15] = 1.0;
+            v
+        };
+        ObjectInfo {
+            diameter: 100.0,
+            symmetries_discrete: (!discrete.is_empty()).then(|| discrete.iter().map(m).collect()),
+            symmetries_continuous: (!continuous.is_empty()).then(|| {
+                continuous
+                    .iter()
+                    .map(|a| BopContinuous {
+                        axis: *a,
+                        offset: [0.0; 3],
+                    })
+                    .collect()
+            }),
+            ..ObjectInfo::default()
+        }
+    }
+
+    fn one(found: ObjectInfo, reference: ObjectInfo) -> CompareRow {
+        let wrap = |o: ObjectInfo| ModelsInfo {
+            objects: [(1, o)].into_iter().collect(),
+        };
+        compare(&wrap(found), &wrap(reference)).remove(0)
+    }
+
+    fn rot(axis: Vector3<f64>, angle: f64) -> UnitQuaternion<f64> {
+        UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(axis), angle)
+    }
+
+    /// Category 4: a flip about x and a flip about any other axis perpendicular to the
+    /// continuous z axis are the same symmetry modulo the rotation about z.
+    #[test]
+    fn category4_flips_about_different_perpendicular_axes_agree() {
+        let flip_x = rot(Vector3::x(), std::f64::consts::PI);
+        let flip_diag = rot(Vector3::new(1.0, 0.7, 0.0), std::f64::consts::PI);
+        let row = one(info(&[flip_diag], &[[0.0, 0.0, 1.0]]), info(&[flip_x], &[[0.0, 0.0, 1.0]]));
+        assert!(row.agrees, "{row:?}");
+        assert_eq!((row.discrete, row.reference_discrete), (1, 1));
+        // A flip about a tilted axis is not one of them.
+        let tilted = rot(Vector3::new(1.0, 0.0, 0.3), std::f64::consts::PI);
+        let row = one(info(&[tilted], &[[0.0, 0.0, 1.0]]), info(&[flip_x], &[[0.0, 0.0, 1.0]]));
+        assert!(!row.agrees, "{row:?}");
+    }
+
+    /// A generator list and the full group it generates are the same symmetries.
+    #[test]
+    fn a_generator_list_agrees_with_the_group_it_generates() {
+        let g = rot(Vector3::z(), std::f64::consts::FRAC_PI_2);
+        let full = [g, g * g, g * g * g];
+        let row = one(info(&[g], &[]), info(&full, &[]));
+        assert!(row.agrees, "{row:?}");
+        assert_eq!((row.discrete, row.reference_discrete), (3, 3));
+        // C_2 is not C_4.
+        let row = one(info(&[g * g], &[]), info(&full, &[]));
+        assert!(!row.agrees, "{row:?}");
+    }
 }

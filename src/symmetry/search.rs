@@ -199,9 +199,17 @@ pub struct AnalysisOptions {
     pub seed: u64,
     /// The symmetry decision.
     pub criteria: SymmetryCriteria,
-    /// Absolute tolerance floor, millimetres.
-    pub abs_floor_mm: f64,
-    /// Millimetres per mesh unit; `None` = guessed from the diameter (above 5 units: mm, else m).
+    /// Relative tolerance floor (units of d): the moderate band of [`SymmetryCriteria::passes`]
+    /// starts no lower than this, and the median may reach half of it.
+    pub rel_floor: f64,
+    /// The tolerance floor is at least this many times the estimated surface noise
+    /// ([`SymmetryTest::surface_noise`]): scanned and noisy meshes are not held to a tolerance
+    /// below what their surface carries.
+    pub noise_factor: f64,
+    /// An explicit absolute tolerance floor, millimetres (needs `mm_per_unit`); none by default:
+    /// no tolerance depends on the object's absolute size.
+    pub abs_floor_mm: Option<f64>,
+    /// Millimetres per mesh unit (`--unit`); used only by `abs_floor_mm`.
     pub mm_per_unit: Option<f64>,
 }
 
@@ -214,7 +222,9 @@ impl Default for AnalysisOptions {
             n_probe: 4000,
             seed: 7,
             criteria: SymmetryCriteria::default(),
-            abs_floor_mm: 1.5,
+            rel_floor: 0.0,
+            noise_factor: 4.0,
+            abs_floor_mm: None,
             mm_per_unit: None,
         }
     }
@@ -255,6 +265,10 @@ pub struct SymmetryAnalysis {
     pub group: Vec<UnitQuaternion<f64>>,
     /// Sampling noise floor (units of d).
     pub noise_floor: f64,
+    /// Estimated surface noise (units of d; see [`SymmetryTest::surface_noise`]).
+    pub surface_noise: f64,
+    /// The tolerance floor the criteria used (units of d; see [`AnalysisOptions::rel_floor`]).
+    pub tolerance_floor: f64,
 }
 
 /// One raw detection before grouping.
@@ -272,6 +286,9 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
             "max_order must be ≥ 2 and rho ≥ 1".into(),
         ));
     }
+    // The fields of a mesh are public: check its invariants here, so that no inconsistent mesh
+    // (empty, indices out of range, non-finite, degenerate) reaches code that relies on them.
+    mesh.validate()?;
     let (centroid, centroid_kind) = mesh.centroid();
     let diameter = mesh.diameter();
     if !(diameter > 0.0) {
@@ -288,10 +305,7 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
         opts.n_probe,
         opts.seed,
     );
-    let mm_per_unit = opts
-        .mm_per_unit
-        .unwrap_or(if diameter > 5.0 { 1.0 } else { 1000.0 });
-    let abs_floor = opts.abs_floor_mm / (diameter * mm_per_unit);
+    let abs_floor = tolerance_floor(opts, diameter, test.surface_noise)?;
     let ctx = Ctx {
         test: &test,
         opts,
@@ -324,6 +338,8 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
             },
             group: vec![UnitQuaternion::identity()],
             noise_floor: test.noise_floor,
+            surface_noise: test.surface_noise,
+            tolerance_floor: abs_floor,
         });
     }
 
@@ -343,6 +359,34 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
         detections
     };
     Ok(ctx.assemble(mesh, centroid, centroid_kind, diameter, detections))
+}
+
+/// The tolerance floor in units of d: the largest of [`AnalysisOptions::rel_floor`],
+/// [`AnalysisOptions::noise_factor`] × the surface noise, and the explicit absolute floor.
+fn tolerance_floor(opts: &AnalysisOptions, diameter: f64, surface_noise: f64) -> Result<f64> {
+    let (rel, k) = (opts.rel_floor, opts.noise_factor);
+    if !(rel.is_finite() && rel >= 0.0 && k.is_finite() && k >= 0.0) {
+        return Err(Error::InvalidOption(
+            "rel_floor and noise_factor must be finite and ≥ 0".into(),
+        ));
+    }
+    let abs = match (opts.abs_floor_mm, opts.mm_per_unit) {
+        (None, _) => 0.0,
+        (Some(f), Some(u)) if f.is_finite() && f >= 0.0 && u.is_finite() && u > 0.0 => {
+            f / (diameter * u)
+        }
+        (Some(_), Some(_)) => {
+            return Err(Error::InvalidOption(
+                "abs_floor_mm must be ≥ 0 and mm_per_unit > 0, both finite".into(),
+            ))
+        }
+        (Some(_), None) => {
+            return Err(Error::InvalidOption(
+                "an absolute tolerance in mm needs the mesh unit (--unit)".into(),
+            ))
+        }
+    };
+    Ok(rel.max(k * surface_noise).max(abs))
 }
 
 struct Ctx<'a> {
@@ -860,11 +904,10 @@ impl Ctx<'_> {
         let mut continuous_line = detections.iter().find(|d| d.order.is_none()).cloned();
         let mut axes: Vec<SymmetryAxis> = Vec::new();
         let mut group = vec![UnitQuaternion::identity()];
-        let mut flips: Vec<&Detection> = Vec::new();
 
         if let Some(c) = &continuous_line {
             // With a continuous axis, the only other symmetries are perpendicular flips.
-            flips = detections
+            let flips: Vec<&Detection> = detections
                 .iter()
                 .filter(|d| {
                     d.order == Some(2)
@@ -878,14 +921,18 @@ impl Ctx<'_> {
                 continuous: true,
                 residual: c.residual * diameter,
             });
-            if let Some(f) = flips.first() {
-                group.push(UnitQuaternion::from_axis_angle(&f.line.dir, PI));
+            if !flips.is_empty() {
+                // Every flip perpendicular to the continuous axis is the same symmetry modulo
+                // the rotation about it: report the canonical one.
+                let dir = canonical_flip_axis(&c.line.dir);
+                let flip = UnitQuaternion::from_axis_angle(&dir, PI);
+                group.push(flip);
                 axes.push(SymmetryAxis {
-                    axis: f.line.dir,
+                    axis: dir,
                     point: centroid,
                     order: Some(2),
                     continuous: false,
-                    residual: f.residual * diameter,
+                    residual: self.stats(&flip, &Vector3::zeros()).mean * diameter,
                 });
             }
         } else {
@@ -997,7 +1044,6 @@ impl Ctx<'_> {
                 spherical: category == Category::Spherical,
             },
         };
-        let _ = flips;
         SymmetryAnalysis {
             centroid,
             centroid_kind,
@@ -1007,6 +1053,8 @@ impl Ctx<'_> {
             set,
             group,
             noise_floor: self.test.noise_floor,
+            surface_noise: self.test.surface_noise,
+            tolerance_floor: self.abs_floor,
         }
     }
 }
@@ -1017,6 +1065,22 @@ fn gcd(a: u32, b: u32) -> u32 {
     } else {
         gcd(b, a % b)
     }
+}
+
+/// The canonical flip axis perpendicular to a continuous axis `c`: the model's x, y or z axis
+/// (in that order) where one is perpendicular to `c` within 1°, else the model axis least aligned
+/// with `c`, projected onto the plane perpendicular to `c`.
+fn canonical_flip_axis(c: &Unit<Vector3<f64>>) -> Unit<Vector3<f64>> {
+    let model = [Vector3::x(), Vector3::y(), Vector3::z()];
+    let lean = |e: &Vector3<f64>| e.dot(c).abs();
+    let pick = model
+        .iter()
+        .find(|e| lean(e) < 1f64.to_radians().sin())
+        .or_else(|| model.iter().min_by(|a, b| lean(a).total_cmp(&lean(b))))
+        .copied()
+        .unwrap_or_else(Vector3::x);
+    let perpendicular = pick - c.into_inner() * pick.dot(c);
+    canonical(Unit::new_normalize(perpendicular))
 }
 
 /// Sign convention for an axis line: the component of largest magnitude is positive.

@@ -29,6 +29,9 @@ pub struct SymmetryTest {
     pub noise_floor: f64,
     /// Mean nearest-target distance of an unmoved probe point, units of the diameter.
     identity_mean: f64,
+    /// Estimated surface noise (units of the diameter): the median distance of a probe point
+    /// from the plane of its nearest target samples.
+    pub surface_noise: f64,
 }
 
 impl std::fmt::Debug for SymmetryTest {
@@ -196,7 +199,9 @@ impl SymmetryTest {
             probe_normals,
             noise_floor: 0.0,
             identity_mean: 0.0,
+            surface_noise: 0.0,
         };
+        test.surface_noise = surface_noise(&test.tree, &test.target, &test.probe);
         let mut d0 = test.distances(&UnitQuaternion::identity(), &Vector3::zeros(), usize::MAX);
         let s0 = stats_of(&mut d0);
         test.noise_floor = s0.median;
@@ -322,6 +327,54 @@ impl SymmetryTest {
         let mut d = self.distances(r, offset, usize::MAX);
         stats_of(&mut d)
     }
+}
+
+/// Target samples the local plane of the surface-noise estimate is fitted to.
+pub const NOISE_NEIGHBOURS: usize = 16;
+
+/// Probe points the surface noise is measured at.
+const NOISE_PROBES: usize = 1000;
+
+/// The surface noise of the sampled surface, in units of the diameter: the median, over up to
+/// [`NOISE_PROBES`] probe points, of the distance of the probe point from the least-squares plane
+/// of its [`NOISE_NEIGHBOURS`] nearest target samples (coincident ones left out: a point
+/// cloud's probe is part of its target). The neighbourhood is about 1 % of d across for a mesh's
+/// 100 000 samples: on a clean surface the distance is the curvature's sagitta (≈ 1e-5 d), on a
+/// noisy one it grows with the noise; edges, corners and thin walls are a minority of the
+/// neighbourhoods, which the median ignores. 0 when too few neighbourhoods hold enough points.
+pub(crate) fn surface_noise(tree: &KdTree<3>, target: &[[f32; 3]], probe: &[Vector3<f32>]) -> f64 {
+    let step = (probe.len() / NOISE_PROBES).max(1);
+    let mut near: Vec<(f32, u32)> = Vec::new();
+    let mut off_plane: Vec<f64> = Vec::new();
+    for p in probe.iter().step_by(step) {
+        near.clear();
+        tree.nearest_n(&[p.x, p.y, p.z], NOISE_NEIGHBOURS + 1, &mut near);
+        let pts: Vec<Vector3<f64>> = near
+            .iter()
+            .filter(|&&(d2, _)| d2 > 1e-14)
+            .filter_map(|&(_, id)| target.get(id as usize))
+            .map(|t| Vector3::new(t[0] as f64, t[1] as f64, t[2] as f64))
+            .take(NOISE_NEIGHBOURS)
+            .collect();
+        if pts.len() < 6 {
+            continue;
+        }
+        let mean = pts.iter().sum::<Vector3<f64>>() / pts.len() as f64;
+        let mut cov = nalgebra::Matrix3::<f64>::zeros();
+        for q in &pts {
+            let d = q - mean;
+            cov += d * d.transpose();
+        }
+        let eig = cov.symmetric_eigen();
+        let imin = eig.eigenvalues.imin();
+        let normal = eig.eigenvectors.column(imin).into_owned();
+        off_plane.push((p.cast::<f64>() - mean).dot(&normal).abs());
+    }
+    if off_plane.len() < 10 {
+        return 0.0;
+    }
+    off_plane.sort_by(f64::total_cmp);
+    off_plane[off_plane.len() / 2]
 }
 
 /// Statistics of a distance sample (sorted in place).

@@ -136,10 +136,7 @@ impl<'a> VizInput<'a> {
             mesh: &analysed.mesh,
             center: analysed.symmetry.set.center,
             diameter: analysed.symmetry.diameter,
-            unit: match analysed.report.unit {
-                crate::report::Unit::Mm => "mm",
-                crate::report::Unit::M => "m",
-            },
+            unit: analysed.report.unit.name(),
             category: analysed.report.category,
             axes: &analysed.symmetry.axes,
             set: Some(&analysed.symmetry.set),

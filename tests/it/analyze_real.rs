@@ -10,11 +10,28 @@ use rayon::prelude::*;
 use std::path::PathBuf;
 
 fn analyze_dir(dir: &std::path::Path) -> Vec<Analysed> {
+    analyze_dir_with(dir, &ReportOptions::default())
+}
+
+fn analyze_dir_with(dir: &std::path::Path, opts: &ReportOptions) -> Vec<Analysed> {
     let files: Vec<PathBuf> = find_meshes(dir).expect("meshes");
     files
         .par_iter()
-        .map(|f| analyze_file(f, &ReportOptions::default()).unwrap_or_else(|e| panic!("{e}")))
+        .map(|f| analyze_file(f, opts).unwrap_or_else(|e| panic!("{e}")))
         .collect()
+}
+
+/// YCB-V's scanned meshes, in metres, with the explicit 1.5 mm tolerance their scan deviations
+/// need (`--unit m --abs-tolerance-mm 1.5`; docs/ycbv.md).
+fn ycbv_scan_options() -> ReportOptions {
+    ReportOptions {
+        unit: Some(gpsym::report::Unit::M),
+        analysis: gpsym::symmetry::AnalysisOptions {
+            abs_floor_mm: Some(1.5),
+            ..Default::default()
+        },
+        ..Default::default()
+    }
 }
 
 #[test]
@@ -60,7 +77,7 @@ fn tless_all_30_agree_with_bop_models_info() {
 
 #[test]
 fn ycbv_required_categories() {
-    let results = analyze_dir(&common::ycbv_models());
+    let results = analyze_dir_with(&common::ycbv_models(), &ycbv_scan_options());
     assert_eq!(results.len(), 21);
     let get = |name: &str| {
         results

@@ -145,3 +145,67 @@ fn json_report_is_identical_across_thread_counts() {
     };
     assert_eq!(run(1), run(2));
 }
+
+/// `symmetry::analyze` on meshes built field by field (bypassing `Mesh::new`) that break the
+/// invariants: an error naming the problem, never a panic.
+#[test]
+fn analyze_rejects_inconsistent_meshes_without_panicking() {
+    use nalgebra::Point3;
+    let base = shapes::pyramid(4, 30.0, 40.0);
+    let mut empty = base.clone();
+    empty.vertices.clear();
+    empty.faces.clear();
+    let mut out_of_range = base.clone();
+    out_of_range.faces.push([0, 1, 999]);
+    let mut non_finite = base.clone();
+    non_finite.vertices[2] = Point3::new(f64::NAN, 0.0, 0.0);
+    let mut flat = base.clone();
+    for v in flat.vertices.iter_mut() {
+        *v = Point3::new(1.0, 2.0, 3.0);
+    }
+    let cases = [
+        (empty, "no vertices"),
+        (out_of_range, "refers to vertex 999"),
+        (non_finite, "non-finite"),
+        (flat, "coincide"),
+    ];
+    for (mesh, expected) in cases {
+        let err = analyze(&mesh, &AnalysisOptions::default()).expect_err(expected);
+        let text = err.to_string();
+        assert!(text.contains(expected), "{text}");
+        assert!(matches!(err, gpsym::Error::Mesh { .. }), "{text}");
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 6, ..ProptestConfig::default() })]
+
+    /// No tolerance depends on the unit: the same mesh multiplied by any factor from 1e-3 to 1e3
+    /// gives the same axes, orders and category.
+    #[test]
+    fn analysis_is_scale_invariant(log10_scale in -3.0f64..3.0, which in 0usize..4) {
+        let mesh = match which {
+            0 => shapes::pyramid(5, 30.0, 50.0),
+            1 => shapes::prism(7, 30.0, 70.0),
+            2 => shapes::cuboid(30.0, 20.0, 12.0, 6),
+            _ => shapes::pyramid(96, 30.0, 60.0),
+        };
+        let s = 10f64.powf(log10_scale);
+        let mut big = mesh.clone();
+        for v in big.vertices.iter_mut() {
+            v.coords *= s;
+        }
+        let opts = AnalysisOptions::default();
+        let a = analyze(&mesh, &opts).expect("analysis");
+        let b = analyze(&big, &opts).expect("analysis");
+        prop_assert_eq!(a.category, b.category);
+        prop_assert_eq!(a.axes.len(), b.axes.len());
+        for (x, y) in a.axes.iter().zip(&b.axes) {
+            prop_assert_eq!(x.order, y.order);
+            prop_assert_eq!(x.continuous, y.continuous);
+            prop_assert!(x.axis.dot(&y.axis).abs() > 1.0 - 1e-9, "{:?} vs {:?}", x.axis, y.axis);
+            prop_assert!((x.point.coords * s - y.point.coords).norm() <= 1e-6 * b.diameter);
+        }
+        prop_assert!((a.tolerance_floor - b.tolerance_floor).abs() <= 1e-9);
+    }
+}

@@ -9,6 +9,7 @@ mod analyze_real;
 mod analyze_toys;
 mod cat2_gp;
 mod mesh_io;
+mod perturb;
 mod render_synth;
 #[cfg(feature = "train")]
 mod train;

@@ -1,0 +1,133 @@
+//! The perturbation suite (issue 9): the T-LESS models changed the ways users' meshes differ
+//! from BOP's (another unit or scale, ...), each variant generated here from the models in
+//! ../shared, compared with BOP's `models_info.json` by groups (`gpsym::bop::compare`).
+
+use crate::common;
+
+use gpsym::bop::{compare, object_id, ModelsInfo};
+use gpsym::mesh::{find_meshes, Mesh};
+use gpsym::report::{analyze_mesh, Analysed, ReportOptions, Unit};
+use rayon::prelude::*;
+use std::sync::OnceLock;
+
+/// The 30 T-LESS models (id, mesh), loaded once for every test of this module.
+fn tless() -> &'static [(u32, Mesh)] {
+    static MODELS: OnceLock<Vec<(u32, Mesh)>> = OnceLock::new();
+    MODELS.get_or_init(|| {
+        let files = find_meshes(&common::tless_models()).expect("T-LESS models");
+        let out: Vec<(u32, Mesh)> = files
+            .par_iter()
+            .map(|f| {
+                let id = object_id(f).unwrap_or_else(|| panic!("{}: no BOP id", f.display()));
+                (id, Mesh::load(f).unwrap_or_else(|e| panic!("{e}")))
+            })
+            .collect();
+        assert_eq!(out.len(), 30, "T-LESS must hold 30 models");
+        out
+    })
+}
+
+fn reference() -> ModelsInfo {
+    ModelsInfo::load(&common::tless_models().join("models_info.json")).expect("models_info.json")
+}
+
+/// Every model multiplied by `scale` (coordinates only).
+fn scaled(scale: f64) -> Vec<(u32, Mesh)> {
+    tless()
+        .iter()
+        .map(|(id, m)| {
+            let mut m = m.clone();
+            for v in m.vertices.iter_mut() {
+                v.coords *= scale;
+            }
+            (*id, m)
+        })
+        .collect()
+}
+
+/// Analyses `meshes` with the unit `unit` (`None` = guessed) and returns the reports with the
+/// ids of the objects that disagree with BOP.
+fn analyse_and_compare(meshes: Vec<(u32, Mesh)>, unit: Option<Unit>) -> (Vec<Analysed>, Vec<u32>) {
+    let opts = ReportOptions {
+        unit,
+        ..ReportOptions::default()
+    };
+    let results: Vec<Analysed> = meshes
+        .into_par_iter()
+        .map(|(id, mut m)| {
+            m.source = format!("obj_{id:06}.ply").into();
+            analyze_mesh(m, &opts, 0.0).unwrap_or_else(|e| panic!("obj {id}: {e}"))
+        })
+        .collect();
+    let found = ModelsInfo::from_reports(
+        &results
+            .iter()
+            .map(|r| (r.report.clone(), r.mesh.bounding_box()))
+            .collect::<Vec<_>>(),
+    );
+    let rows = compare(&found, &reference());
+    assert_eq!(rows.len(), 30);
+    let bad = rows.iter().filter(|r| !r.agrees).map(|r| r.obj_id).collect();
+    (results, bad)
+}
+
+/// The analysis's decisions do not depend on the unit: the models in mm, cm, m and ×1000 (a
+/// numeric scale) all agree with BOP, and their reports are the same up to the scale (axes,
+/// orders, categories equal; lengths scaled; BOP output in mm equal).
+#[test]
+fn tless_in_mm_cm_m_and_x1000_agree_with_bop_and_give_the_same_report_up_to_scale() {
+    let variants: [(&str, f64, Unit); 4] = [
+        ("mm", 1.0, Unit::Mm),
+        ("cm", 0.1, Unit::Cm),
+        ("m", 0.001, Unit::M),
+        ("x1000", 1000.0, Unit::MmPer(0.001)),
+    ];
+    let runs: Vec<(&str, f64, Vec<Analysed>, Vec<u32>)> = variants
+        .iter()
+        .map(|&(name, scale, unit)| {
+            let (r, bad) = analyse_and_compare(scaled(scale), Some(unit));
+            (name, scale, r, bad)
+        })
+        .collect();
+    for (name, _, _, bad) in &runs {
+        assert!(bad.is_empty(), "{name}: objects {bad:?} disagree with BOP");
+    }
+    let (_, _, base, _) = &runs[0];
+    for (name, scale, results, _) in &runs[1..] {
+        for (a, b) in base.iter().zip(results) {
+            let (ra, rb) = (&a.report, &b.report);
+            let what = format!("{name}, {}", ra.source);
+            assert_eq!(ra.category, rb.category, "{what}");
+            assert_eq!(ra.symmetries.len(), rb.symmetries.len(), "{what}");
+            approx::assert_relative_eq!(ra.diameter * scale, rb.diameter, max_relative = 1e-9);
+            for (sa, sb) in ra.symmetries.iter().zip(&rb.symmetries) {
+                assert_eq!(sa.order, sb.order, "{what}");
+                assert_eq!(sa.continuous, sb.continuous, "{what}");
+                for k in 0..3 {
+                    approx::assert_abs_diff_eq!(sa.axis[k], sb.axis[k], epsilon = 1e-6);
+                    approx::assert_abs_diff_eq!(
+                        sa.point[k] * scale,
+                        sb.point[k],
+                        epsilon = 1e-6 * rb.diameter
+                    );
+                }
+                approx::assert_relative_eq!(
+                    sa.residual * scale,
+                    sb.residual,
+                    max_relative = 1e-4
+                );
+            }
+            let (ba, bb) = (&ra.bop, &rb.bop);
+            assert_eq!(
+                ba.symmetries_discrete.len(),
+                bb.symmetries_discrete.len(),
+                "{what}"
+            );
+            for (ma, mb) in ba.symmetries_discrete.iter().zip(&bb.symmetries_discrete) {
+                for k in 0..16 {
+                    approx::assert_abs_diff_eq!(ma[k], mb[k], epsilon = 1e-4 * ra.diameter);
+                }
+            }
+        }
+    }
+}
