@@ -373,10 +373,7 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
                 &curves,
                 &format!("{name}: distance vs rotation angle"),
                 "rotation angle (deg)",
-                &format!(
-                    "distance ({})",
-                    an.report.unit.symbol()
-                ),
+                &format!("distance ({})", an.report.unit.symbol()),
             )?;
         }
         reports.push(v.report);

@@ -214,8 +214,12 @@ const MAX_GROUP: usize = 240;
 impl AnnotatedGroup {
     fn of(info: &ObjectInfo) -> AnnotatedGroup {
         let axis = |c: &BopContinuous| Vector3::new(c.axis[0], c.axis[1], c.axis[2]).normalize();
-        let continuous: Vec<Vector3<f64>> =
-            info.symmetries_continuous.iter().flatten().map(axis).collect();
+        let continuous: Vec<Vector3<f64>> = info
+            .symmetries_continuous
+            .iter()
+            .flatten()
+            .map(axis)
+            .collect();
         let generators: Vec<UnitQuaternion<f64>> = info
             .symmetries_discrete
             .iter()
@@ -306,8 +310,8 @@ pub fn compare(found: &ModelsInfo, reference: &ModelsInfo) -> Vec<CompareRow> {
         };
         let count = |g: &AnnotatedGroup| g.discrete.as_ref().map_or(0, |d| d.len() - 1);
         let (n_f, n_r) = (count(&fg), count(&rg));
-        let discrete_error_deg = (n_f > 0 || n_r > 0)
-            .then(|| worst_to(&rg, &fg).max(worst_to(&fg, &rg)).to_degrees());
+        let discrete_error_deg =
+            (n_f > 0 || n_r > 0).then(|| worst_to(&rg, &fg).max(worst_to(&fg, &rg)).to_degrees());
         let (fc, rc) = (&fg.continuous, &rg.continuous);
         let continuous_axis_error_deg = (!rc.is_empty() && !fc.is_empty()).then(|| {
             rc.iter()
@@ -391,12 +395,18 @@ mod tests {
     fn category4_flips_about_different_perpendicular_axes_agree() {
         let flip_x = rot(Vector3::x(), std::f64::consts::PI);
         let flip_diag = rot(Vector3::new(1.0, 0.7, 0.0), std::f64::consts::PI);
-        let row = one(info(&[flip_diag], &[[0.0, 0.0, 1.0]]), info(&[flip_x], &[[0.0, 0.0, 1.0]]));
+        let row = one(
+            info(&[flip_diag], &[[0.0, 0.0, 1.0]]),
+            info(&[flip_x], &[[0.0, 0.0, 1.0]]),
+        );
         assert!(row.agrees, "{row:?}");
         assert_eq!((row.discrete, row.reference_discrete), (1, 1));
         // A flip about a tilted axis is not one of them.
         let tilted = rot(Vector3::new(1.0, 0.0, 0.3), std::f64::consts::PI);
-        let row = one(info(&[tilted], &[[0.0, 0.0, 1.0]]), info(&[flip_x], &[[0.0, 0.0, 1.0]]));
+        let row = one(
+            info(&[tilted], &[[0.0, 0.0, 1.0]]),
+            info(&[flip_x], &[[0.0, 0.0, 1.0]]),
+        );
         assert!(!row.agrees, "{row:?}");
     }
 

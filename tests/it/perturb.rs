@@ -67,7 +67,11 @@ fn analyse_and_compare(meshes: Vec<(u32, Mesh)>, unit: Option<Unit>) -> (Vec<Ana
     );
     let rows = compare(&found, &reference());
     assert_eq!(rows.len(), 30);
-    let bad = rows.iter().filter(|r| !r.agrees).map(|r| r.obj_id).collect();
+    let bad = rows
+        .iter()
+        .filter(|r| !r.agrees)
+        .map(|r| r.obj_id)
+        .collect();
     (results, bad)
 }
 
@@ -111,11 +115,7 @@ fn tless_in_mm_cm_m_and_x1000_agree_with_bop_and_give_the_same_report_up_to_scal
                         epsilon = 1e-6 * rb.diameter
                     );
                 }
-                approx::assert_relative_eq!(
-                    sa.residual * scale,
-                    sb.residual,
-                    max_relative = 1e-4
-                );
+                approx::assert_relative_eq!(sa.residual * scale, sb.residual, max_relative = 1e-4);
             }
             let (ba, bb) = (&ra.bop, &rb.bop);
             assert_eq!(
