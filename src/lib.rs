@@ -23,7 +23,10 @@
 //!   validations, with a blueprint.
 #![deny(missing_docs)]
 // Library code returns errors; unit tests (cfg(test)) may unwrap.
-#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
 
 pub mod bop;
 pub mod data;
