@@ -13,6 +13,7 @@ mod cat2_gp;
 mod fuzz_parsers;
 mod hostile;
 mod mesh_io;
+mod perturb;
 mod render_synth;
 mod symmetry_study;
 #[cfg(feature = "train")]
