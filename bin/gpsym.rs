@@ -463,7 +463,9 @@ enum PngPlan {
 impl PngPlan {
     /// The plan for `png` and `n` objects; an existing file cannot hold several objects.
     fn new(png: &Path, n: usize) -> std::result::Result<PngPlan, String> {
-        if n <= 1 {
+        // A directory means a directory, for one object too (`--png out/`).
+        let names_a_dir = png.is_dir() || png.as_os_str().to_string_lossy().ends_with('/');
+        if n <= 1 && !names_a_dir {
             return Ok(PngPlan::One(png.to_path_buf()));
         }
         match std::fs::metadata(png) {
@@ -572,6 +574,7 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
         None => None,
     };
     let pb = progress(analysed.len(), a.json.is_some(), "validate");
+    let mut figures: Vec<PathBuf> = Vec::new();
     let mut outcomes: Vec<Outcome<gpsym::landscape::ValidateReport>> = Vec::new();
     for o in analysed {
         let an = match o.result {
@@ -608,8 +611,13 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
             r.log(&gpsym::viz::VizInput::from_analysed(&name, &an).with_validation(&v, &curves))?;
         }
         if let Some(plan) = &png_plan {
-            if let Err(e) = write_figures(plan, &name, &an, &v, &curves) {
-                output_errors.push(e.to_string());
+            match write_figures(plan, &name, &an, &v, &curves) {
+                Ok(()) => {
+                    let (main, sweep) = plan.paths(&name);
+                    figures.push(main);
+                    figures.push(sweep);
+                }
+                Err(e) => output_errors.push(e.to_string()),
             }
         }
         outcomes.push(Outcome {
@@ -634,6 +642,9 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
     }
     if !json_stdout {
         print_validation_table(&outcomes)?;
+        for f in &figures {
+            outln!("wrote {}", f.display());
+        }
     }
     let (reports, failed) = split_outcomes(outcomes);
     let verdict = validation_verdict(&reports, &a.known_incorrect, json_stdout)?;
@@ -704,7 +715,7 @@ fn print_validation_table(outcomes: &[Outcome<gpsym::landscape::ValidateReport>]
         };
         let worst = r.worst_incorrect.as_ref().map_or("-".to_string(), |w| {
             format!(
-                "{:.1}° from S(O), value {:.3}",
+                "{:.1}° from S(O), value {:.3} (mesh unit)",
                 w.distance_to_symmetry_deg, w.value
             )
         });
@@ -1215,12 +1226,15 @@ fn run_analyze(a: AnalyzeArgs) -> Result<ExitCode> {
 
 /// The human summary of one analysis.
 fn print_analysis(rep: &gpsym::report::AnalyzeReport) -> Result<()> {
+    let metric = match rep.gp.metric {
+        gpsym::gp::GpMetric::Agpd => "AGPD",
+        gpsym::gp::GpMetric::Mgpd => "MGPD",
+    };
     outln!(
-        "{}: category {} ({}), metric {:?}, diameter {:.2} {}{}",
+        "{}: category {} ({}), metric {metric}, diameter {:.2} {}{}",
         rep.source,
         rep.category,
         rep.category_name,
-        rep.gp.metric,
         rep.diameter,
         rep.unit.symbol(),
         if rep.unit_guessed {
@@ -1229,21 +1243,30 @@ fn print_analysis(rep: &gpsym::report::AnalyzeReport) -> Result<()> {
             ""
         }
     );
+    let has_continuous_axis = rep.symmetries.iter().any(|s| s.order.is_none());
     for s in &rep.symmetries {
         let order = s.order.map_or("∞".to_string(), |n| n.to_string());
+        // With a continuous axis, a perpendicular flip is one pick from a circle of them.
+        let pick = if has_continuous_axis && s.order == Some(2) {
+            " (one of the continuum of 2-fold axes perpendicular to the ∞ axis)"
+        } else {
+            ""
+        };
         outln!(
-            "    axis {} order {}{} through {} (residual {:.3})",
+            "    axis {} order {}{}{pick} through {} (residual {:.3} {})",
             fmt_vec(&s.axis),
             order,
             if s.continuous { " (continuous)" } else { "" },
             fmt_vec(&s.point),
-            s.residual
+            s.residual,
+            rep.unit.name()
         );
     }
     let sizes: Vec<usize> = rep.gp.groups.iter().map(|g| g.len()).collect();
     outln!(
-        "    grouped primitives: {} groups, sizes {:?}",
+        "    grouped primitives: {} group{}, sizes {:?}",
         sizes.len(),
+        if sizes.len() == 1 { "" } else { "s" },
         sizes
     );
     if let Some(c) = &rep.certificate {

@@ -204,7 +204,8 @@ impl Analysis {
         let info = ModelsInfo::from_reports(&[(
             self.inner.report.clone(),
             self.inner.mesh.bounding_box(),
-        )]);
+        )])
+        .map_err(py_err)?;
         let entry = info.objects.values().next();
         serde_json::to_string(&entry).map_err(|e| invalid(e.to_string()))
     }
@@ -552,7 +553,7 @@ fn models_info_json(
                 .par_iter()
                 .map(|p| analyze_file(p, &opts).map(|a| (a.report, a.mesh.bounding_box())))
                 .collect::<gpsym::Result<Vec<_>>>()?;
-            Ok(ModelsInfo::from_reports(&reports))
+            ModelsInfo::from_reports(&reports)
         })
         .map_err(py_err)?;
     Ok(info.to_json())

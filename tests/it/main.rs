@@ -10,6 +10,8 @@ mod analyze_toys;
 #[cfg(all(feature = "cli", feature = "plot"))]
 mod batch_cli;
 mod cat2_gp;
+#[cfg(all(feature = "cli", feature = "plot"))]
+mod first_hour;
 mod fuzz_parsers;
 mod hostile;
 mod mesh_io;

@@ -64,7 +64,8 @@ fn analyse_and_compare(meshes: Vec<(u32, Mesh)>, unit: Option<Unit>) -> (Vec<Ana
             .iter()
             .map(|r| (r.report.clone(), r.mesh.bounding_box()))
             .collect::<Vec<_>>(),
-    );
+    )
+    .expect("ids are distinct");
     let rows = compare(&found, &reference());
     assert_eq!(rows.len(), 30);
     let bad = rows
