@@ -64,7 +64,7 @@ fn py_err(e: gpsym::Error) -> PyErr {
     let msg = e.to_string();
     match e {
         gpsym::Error::Mesh { .. } => MeshError::new_err(msg),
-        gpsym::Error::File { .. } => FileError::new_err(msg),
+        gpsym::Error::File { .. } | gpsym::Error::IdCollision { .. } => FileError::new_err(msg),
         gpsym::Error::Write { .. } => WriteError::new_err(msg),
         gpsym::Error::InvalidOption(_) => InvalidOptionError::new_err(msg),
         gpsym::Error::Analysis(_) | gpsym::Error::Training(_) => AnalysisError::new_err(msg),
@@ -385,7 +385,10 @@ type PoseArgs<'a, 'py> = (
 );
 
 /// Estimated and ground-truth poses, pairwise (the Python layer broadcasts).
-fn pose_pairs(a: PoseArgs<'_, '_>) -> PyResult<(Vec<Isometry3<f64>>, Vec<Isometry3<f64>>)> {
+/// Estimated and ground-truth poses, pairwise.
+type PosePairs = (Vec<Isometry3<f64>>, Vec<Isometry3<f64>>);
+
+fn pose_pairs(a: PoseArgs<'_, '_>) -> PyResult<PosePairs> {
     let est = poses("R_est/t_est", a.0, a.1)?;
     let gt = poses("R_gt/t_gt", a.2, a.3)?;
     if est.len() != gt.len() {
