@@ -29,8 +29,7 @@ pub use dataset::{
 };
 pub use eval::{auc, distances, evaluate, ground_truth, predict, AucRow, EvalReport, Prediction};
 pub use loss::{
-    confidence_weighted, pose_distance, quaternion_to_matrix, GroupTargets, LossKind, LossTargets,
-    PosePrediction,
+    confidence_weighted, pose_distance, quaternion_to_matrix, LossKind, LossTargets, PosePrediction,
 };
 pub use model::{upsample_bilinear_2x, XyzNet, XyzNetConfig, XyzNetOutput};
 pub use objects::{ObjectModel, ObjectSet};

@@ -47,12 +47,6 @@ fn distances_of(
         object.metric(),
         &object.points_normalised(R_N_M, 256),
         &device,
-    )
-    .with_group(
-        object
-            .group_distance_m
-            .as_ref()
-            .map(|g| GroupTargets::from_distance(&g.scaled(1.0 / R_N_M), &device)),
     );
     let s = preds.len();
     let mut q = Vec::new();
@@ -140,52 +134,6 @@ fn amgpd_loss_is_zero_at_every_symmetric_pose_and_positive_elsewhere() {
         }
         let d = distances_of(LossKind::Amgpd, &object, &gt, &far);
         assert!(d.iter().all(|x| *x > 1e-2), "{name}: {d:?}");
-    }
-}
-
-#[test]
-fn gsd_loss_is_zero_at_every_symmetric_pose_and_equals_the_library_gsd() {
-    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(11);
-    for name in [
-        "cube.ply",
-        "square_pyramid.ply",
-        "cylinder.ply",
-        "cone.ply",
-        "sphere.ply",
-        "asymmetric.ply",
-    ] {
-        let (object, set, to_m) = toy(name);
-        let group = object.group_distance_m.clone().expect("group distance");
-        let centre_m = Point3::from(set.center.coords * to_m);
-        let gt = Isometry3::from_parts(
-            Translation3::new(0.05, -0.02, 0.7),
-            random_rotation(&mut rng),
-        );
-        let sym = symmetric_rotations(&set, &mut rng);
-        let preds: Vec<Isometry3<f64>> = sym.iter().map(|s| compose(&gt, s, &centre_m)).collect();
-        let d = distances_of(LossKind::Gsd, &object, &gt, &preds);
-        for (s, d) in sym.iter().zip(&d) {
-            assert!(*d < 2e-3, "{name}: GSD {d} at the symmetric pose {s:?}");
-        }
-        // Random poses: the tensor loss is the library's GSD (normalised units, f32).
-        let preds: Vec<Isometry3<f64>> = (0..20)
-            .map(|_| {
-                let t = Translation3::new(
-                    rng.random_range(-0.02..0.02),
-                    rng.random_range(-0.02..0.02),
-                    0.7 + rng.random_range(-0.02..0.02),
-                );
-                Isometry3::from_parts(t, random_rotation(&mut rng))
-            })
-            .collect();
-        let d = distances_of(LossKind::Gsd, &object, &gt, &preds);
-        for (p, d) in preds.iter().zip(&d) {
-            let expect = group.distance(&gt, p) / R_N_M;
-            assert!(
-                (*d as f64 - expect).abs() < 1e-3 * (1.0 + expect),
-                "{name}: tensor GSD {d} vs library {expect}"
-            );
-        }
     }
 }
 

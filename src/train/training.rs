@@ -212,11 +212,6 @@ pub(crate) fn loss_targets(
                 &o.points_normalised(r_n_m, n_points),
                 device,
             )
-            .with_group(
-                o.group_distance_m.as_ref().map(|g| {
-                    super::loss::GroupTargets::from_distance(&g.scaled(1.0 / r_n_m), device)
-                }),
-            )
         })
         .collect()
 }
