@@ -277,25 +277,7 @@ fn close(
             set.distance_rad(a) < SAME_ELEMENT_RAD
         }
     };
-    let mut elements = vec![UnitQuaternion::identity()];
-    let mut frontier = elements.clone();
-    while !frontier.is_empty() {
-        let mut next = Vec::new();
-        for e in &frontier {
-            for g in generators {
-                let p = g * e;
-                if !elements.iter().any(|x| same(&p, x)) {
-                    elements.push(p);
-                    next.push(p);
-                    if elements.len() > MAX_GROUP {
-                        return None;
-                    }
-                }
-            }
-        }
-        frontier = next;
-    }
-    Some(elements)
+    crate::symmetry::close_group_by(generators, MAX_GROUP, same)
 }
 
 /// Compares found symmetries (as a [`ModelsInfo`]) with a reference annotation, as groups: both

@@ -15,8 +15,8 @@ pub mod test;
 
 pub use category::Category;
 pub use search::{
-    analyze, close_group, AnalysisOptions, SymmetryAnalysis, SymmetryAxis, SymmetryCriteria,
-    DEFAULT_MAX_ORDER, MAX_ORDER_LIMIT,
+    analyze, close_group, close_group_by, AnalysisOptions, SymmetryAnalysis, SymmetryAxis,
+    SymmetryCriteria, DEFAULT_MAX_ORDER, MAX_ORDER_LIMIT,
 };
 pub use set::SymmetrySet;
 pub use test::{SymmetryTest, TestStats};
