@@ -301,7 +301,7 @@ pub fn train(
     if samples.is_empty() {
         return Err(Error::Training("no training samples".into()));
     }
-    if config.resolution % 16 != 0 || config.resolution == 0 {
+    if config.resolution == 0 || !config.resolution.is_multiple_of(16) {
         return Err(Error::InvalidOption(format!(
             "resolution {} is not a positive multiple of 16",
             config.resolution
