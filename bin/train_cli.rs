@@ -31,7 +31,8 @@ pub struct TrainArgs {
     /// Object ids to train on, comma-separated (default: every object in the data).
     #[arg(long, value_delimiter = ',')]
     pub objects: Vec<u32>,
-    /// Loss: amgpd (each object's AGPD or MGPD), adds or add.
+    /// Loss: amgpd (each object's AGPD or MGPD), gsd (the group symmetric distance, only correct
+    /// minima for every symmetry group), adds or add.
     #[arg(long, default_value = "amgpd")]
     pub loss: String,
     /// Optimiser steps.
@@ -323,27 +324,30 @@ mod imp {
         match &a.json {
             Some(p) => crate::write_json(p, &report)?,
             None => {
+                let gsd = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |v| format!("{v:.2}"));
                 println!(
-                    "{:>8} {:>7} {:>9} {:>9} {:>9}",
-                    "object", "crops", "ADD-S", "ADD(S)", "A(M)GPD"
+                    "{:>8} {:>7} {:>9} {:>9} {:>9} {:>9}",
+                    "object", "crops", "ADD-S", "ADD(S)", "A(M)GPD", "GSD"
                 );
                 for r in &report.per_object {
                     println!(
-                        "{:>8} {:>7} {:>9.2} {:>9.2} {:>9.2}",
+                        "{:>8} {:>7} {:>9.2} {:>9.2} {:>9.2} {:>9}",
                         r.obj_id.unwrap_or(0),
                         r.samples,
                         r.adds_auc,
                         r.add_or_adds_auc,
-                        r.amgpd_auc
+                        r.amgpd_auc,
+                        gsd(r.gsd_auc)
                     );
                 }
                 println!(
-                    "{:>8} {:>7} {:>9.2} {:>9.2} {:>9.2}   (AUC up to 10 cm; {:.1} ms per crop)",
+                    "{:>8} {:>7} {:>9.2} {:>9.2} {:>9.2} {:>9}   (AUC up to 10 cm; {:.1} ms per crop)",
                     "all",
                     report.samples,
                     report.adds_auc,
                     report.add_or_adds_auc,
                     report.amgpd_auc,
+                    gsd(report.gsd_auc),
                     report.inference_ms_per_sample
                 );
             }
@@ -359,13 +363,18 @@ mod imp {
         let sample = gpsym::train::load_one_sample(&a.data, a.scene, a.image, a.gt, &opts)?;
         let (preds, ms) = run_predict(&net, &objects, std::slice::from_ref(&sample), 1, &device);
         let pred = preds.into_iter().next().context("no prediction")?;
-        let (add, adds, gp) =
+        let errors =
             gpsym::train::distances(&objects, &sample, &pred).context("object not in the run")?;
         let report = serde_json::json!({
             "scene_id": a.scene, "im_id": a.image, "gt_index": a.gt,
             "prediction": pred,
             "inference_ms": ms,
-            "errors_vs_ground_truth_mm": { "add": add * 1e3, "adds": adds * 1e3, "amgpd": gp * 1e3 },
+            "errors_vs_ground_truth_mm": {
+                "add": errors.add_m * 1e3,
+                "adds": errors.adds_m * 1e3,
+                "amgpd": errors.amgpd_m * 1e3,
+                "gsd": errors.gsd_m.map(|d| d * 1e3),
+            },
         });
         crate::write_json(&a.json, &report)?;
         Ok(ExitCode::SUCCESS)

@@ -3,10 +3,17 @@
 # test command.
 #   1. `cargo fmt --check`;
 #   2. every unit, integration and doc test of every feature (rerun, train, wgpu; Mesa's lavapipe,
-#      a software Vulkan driver, is installed when no Vulkan driver is present);
+#      a software Vulkan driver, is installed when no Vulkan driver is present), linted as it
+#      builds: clippy -D warnings on every target of every feature (see "one build" below);
 #   3. the CLI checks on the real data, with the test build's binary;
-#   4. `cargo clippy --all-targets -- -D warnings` on the core (enforced), then with every feature
-#      (reported; enforced once the feature-gated code is clean).
+#   4. `cargo clippy --workspace --all-targets -- -D warnings` with the default features: the
+#      fallbacks compiled only without a feature, and the Python crate.
+#
+# One build: `cargo clippy` is `cargo check` with clippy-driver as the wrapper of the workspace's
+# own crates, so a separate `cargo clippy --all-features` type-checks the whole dependency graph
+# (rerun, burn, wgpu) a second time. Here the test build itself runs under clippy-driver
+# (RUSTC_WORKSPACE_WRAPPER, and CLIPPY_ARGS as cargo-clippy passes `-D warnings`): the lints of
+# `cargo clippy --all-features --all-targets -- -D warnings`, with the test build's dependencies.
 # The real-data tests read ../shared (or $GPSYM_SHARED) and fail loudly when it is missing.
 # Extra arguments go to `cargo test` (e.g. a test-name filter).
 set -euo pipefail
@@ -27,9 +34,18 @@ fi
 step "cargo fmt --check"
 cargo fmt --all --check
 
-step "cargo test --all-features"
+# The lints of `cargo clippy -- -D warnings`, on what the test build compiles (see above).
+export RUSTC_WORKSPACE_WRAPPER=clippy-driver
+export CLIPPY_ARGS="-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__"
+
+step "cargo test --all-features (clippy -D warnings on every target it builds)"
 mkdir -p target/ci
 cargo test --all-features "$@" 2>&1 | tee target/ci/test.log
+
+# The examples and benches are not built by `cargo test`; building them here with the same
+# dependencies lints them (dev profile: no release build of the graph).
+step "clippy -D warnings on the examples and benches (--all-features)"
+cargo build --all-features --examples --benches
 
 # One closing line for the whole run: the sum over every test binary and the doctests.
 summary=$(awk '/^test result:/ { p += $4; f += $6 } END { printf "tests: %d passed, %d failed", p, f }' target/ci/test.log)
@@ -47,13 +63,8 @@ test -s target/ci/assets.rrd || { echo "error: validate --rrd wrote no recording
 # exit 1 on any incorrect minimum).
 "$GPSYM" validate "$GPSYM_SHARED/data/tless/models" "$GPSYM_SHARED/data/ycbv/models"
 
-step "cargo clippy --all-targets -- -D warnings (core)"
-cargo clippy --all-targets -- -D warnings
-# The feature-gated code (rerun, train, wgpu) has never been linted clean: reported here, enforced
-# once it is (docs/build.md).
-step "cargo clippy --all-features --all-targets -- -D warnings (reported, not yet enforced)"
-if ! cargo clippy --all-features --all-targets -- -D warnings; then
-    echo "warning: clippy reports issues in the feature-gated code (not yet enforced; docs/build.md)" >&2
-fi
+unset RUSTC_WORKSPACE_WRAPPER CLIPPY_ARGS
+step "cargo clippy --workspace --all-targets -- -D warnings (default features, Python crate)"
+cargo clippy --workspace --all-targets -- -D warnings
 step "all passed"
 echo "$summary"

@@ -170,12 +170,18 @@ pub struct AucRow {
     pub add_or_adds_auc: f64,
     /// A(M)GPD AUC on the raw GP in metres.
     pub amgpd_auc: f64,
+    /// GSD AUC (absent for runs whose objects were stored without their group distance).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gsd_auc: Option<f64>,
     /// ADD AUC.
     pub add_auc: f64,
     /// Mean ADD-S in millimetres.
     pub mean_adds_mm: f64,
     /// Mean A(M)GPD in millimetres.
     pub mean_amgpd_mm: f64,
+    /// Mean GSD in millimetres (absent with `gsd_auc`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mean_gsd_mm: Option<f64>,
 }
 
 /// The `gpsym eval` report.
@@ -189,6 +195,9 @@ pub struct EvalReport {
     pub add_or_adds_auc: f64,
     /// A(M)GPD AUC over all samples.
     pub amgpd_auc: f64,
+    /// GSD AUC over all samples (absent when some object has no group distance).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gsd_auc: Option<f64>,
     /// ADD AUC over all samples.
     pub add_auc: f64,
     /// AUC threshold range in metres.
@@ -201,12 +210,21 @@ pub struct EvalReport {
     pub skipped: BTreeMap<String, usize>,
 }
 
-/// Per-sample distances in metres: (ADD, ADD-S, A(M)GPD).
-pub fn distances(
-    objects: &ObjectSet,
-    sample: &Sample,
-    pred: &Prediction,
-) -> Option<(f64, f64, f64)> {
+/// One prediction's errors against its ground truth, in metres.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoseErrors {
+    /// ADD: corresponding model points.
+    pub add_m: f64,
+    /// ADD-S, ES6D direction (prediction → ground truth).
+    pub adds_m: f64,
+    /// A(M)GPD on the object's GP.
+    pub amgpd_m: f64,
+    /// GSD on the object's symmetry group (`None` for objects stored without it).
+    pub gsd_m: Option<f64>,
+}
+
+/// Per-sample errors; `None` when the sample's object is not in `objects`.
+pub fn distances(objects: &ObjectSet, sample: &Sample, pred: &Prediction) -> Option<PoseErrors> {
     let object = objects.get(sample.obj_id)?;
     let gt = ground_truth(sample);
     let est = pred.isometry();
@@ -215,11 +233,38 @@ pub fn distances(
         .iter()
         .map(|p| Point3::new(p[0], p[1], p[2]))
         .collect();
-    Some((
-        add(&pts, &gt, &est),
-        adds_directed(&pts, &est, &gt),
-        amgpd(&object.gp, &gt, &est),
-    ))
+    Some(PoseErrors {
+        add_m: add(&pts, &gt, &est),
+        adds_m: adds_directed(&pts, &est, &gt),
+        amgpd_m: amgpd(&object.gp, &gt, &est),
+        gsd_m: object
+            .group_distance_m
+            .as_ref()
+            .map(|g| g.distance(&gt, &est)),
+    })
+}
+
+/// The AUCs and means of a selection of (symmetric, errors) rows.
+fn auc_row(obj_id: Option<u32>, rows: &[(bool, PoseErrors)], max_m: f64) -> AucRow {
+    let pick = |f: &dyn Fn(&(bool, PoseErrors)) -> f64| rows.iter().map(f).collect::<Vec<f64>>();
+    let add_d = pick(&|r| r.1.add_m);
+    let adds_d = pick(&|r| r.1.adds_m);
+    let gp_d = pick(&|r| r.1.amgpd_m);
+    let adds_or = pick(&|r| if r.0 { r.1.adds_m } else { r.1.add_m });
+    let gsd_d: Option<Vec<f64>> = rows.iter().map(|r| r.1.gsd_m).collect();
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64 * 1e3;
+    AucRow {
+        obj_id,
+        samples: rows.len(),
+        adds_auc: auc(&adds_d, max_m),
+        add_or_adds_auc: auc(&adds_or, max_m),
+        amgpd_auc: auc(&gp_d, max_m),
+        gsd_auc: gsd_d.as_deref().map(|d| auc(d, max_m)),
+        add_auc: auc(&add_d, max_m),
+        mean_adds_mm: mean(&adds_d),
+        mean_amgpd_mm: mean(&gp_d),
+        mean_gsd_mm: gsd_d.as_deref().map(mean),
+    }
 }
 
 /// Evaluates predictions against their samples.
@@ -232,45 +277,25 @@ pub fn evaluate(
 ) -> EvalReport {
     use rayon::prelude::*;
     let max_m = 0.1;
-    let rows: Vec<(u32, bool, (f64, f64, f64))> = samples
+    let rows: Vec<(u32, (bool, PoseErrors))> = samples
         .par_iter()
         .zip(predictions.par_iter())
         .filter_map(|(s, p)| {
             let sym = objects.get(s.obj_id)?.is_symmetric();
-            Some((s.obj_id, sym, distances(objects, s, p)?))
+            Some((s.obj_id, (sym, distances(objects, s, p)?)))
         })
         .collect();
-    let row = |obj_id: Option<u32>, sel: &[&(u32, bool, (f64, f64, f64))]| {
-        let add_d: Vec<f64> = sel.iter().map(|r| r.2 .0).collect();
-        let adds_d: Vec<f64> = sel.iter().map(|r| r.2 .1).collect();
-        let gp_d: Vec<f64> = sel.iter().map(|r| r.2 .2).collect();
-        let adds_or: Vec<f64> = sel
-            .iter()
-            .map(|r| if r.1 { r.2 .1 } else { r.2 .0 })
-            .collect();
-        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64 * 1e3;
-        AucRow {
-            obj_id,
-            samples: sel.len(),
-            adds_auc: auc(&adds_d, max_m),
-            add_or_adds_auc: auc(&adds_or, max_m),
-            amgpd_auc: auc(&gp_d, max_m),
-            add_auc: auc(&add_d, max_m),
-            mean_adds_mm: mean(&adds_d),
-            mean_amgpd_mm: mean(&gp_d),
-        }
-    };
-    let all: Vec<&(u32, bool, (f64, f64, f64))> = rows.iter().collect();
-    let overall = row(None, &all);
+    let all: Vec<(bool, PoseErrors)> = rows.iter().map(|r| r.1).collect();
+    let overall = auc_row(None, &all, max_m);
     let mut ids: Vec<u32> = rows.iter().map(|r| r.0).collect();
     ids.sort_unstable();
     ids.dedup();
     let per_object = ids
         .iter()
         .map(|&id| {
-            let sel: Vec<&(u32, bool, (f64, f64, f64))> =
-                rows.iter().filter(|r| r.0 == id).collect();
-            row(Some(id), &sel)
+            let sel: Vec<(bool, PoseErrors)> =
+                rows.iter().filter(|r| r.0 == id).map(|r| r.1).collect();
+            auc_row(Some(id), &sel, max_m)
         })
         .collect();
     EvalReport {
@@ -278,6 +303,7 @@ pub fn evaluate(
         adds_auc: overall.adds_auc,
         add_or_adds_auc: overall.add_or_adds_auc,
         amgpd_auc: overall.amgpd_auc,
+        gsd_auc: overall.gsd_auc,
         add_auc: overall.add_auc,
         max_threshold_m: max_m,
         inference_ms_per_sample,

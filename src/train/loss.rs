@@ -1,5 +1,6 @@
 //! The training losses as batched, differentiable burn functions: A(M)GPD on an object's grouped
-//! primitives, and ADD / ADD-S on model points, each with DenseFusion-style confidence weighting.
+//! primitives, the group symmetric distance GSD on its symmetry group, and ADD / ADD-S on model
+//! points, each with DenseFusion-style confidence weighting.
 //!
 //! Entry points: [`LossTargets::from_object`] (an object's GP and points as tensors, in the
 //! network's normalised units), [`PosePrediction`] (per-pixel poses gathered from the heads),
@@ -24,6 +25,9 @@ pub enum LossKind {
     Adds,
     /// ADD: corresponding model points.
     Add,
+    /// GSD: the RMS displacement of the bounding sphere, minimised over the symmetry group
+    /// (only correct minima by construction; [`crate::metric::GroupDistance`]).
+    Gsd,
 }
 
 impl std::str::FromStr for LossKind {
@@ -33,8 +37,9 @@ impl std::str::FromStr for LossKind {
             "amgpd" | "agpd" | "mgpd" | "gadd" => Ok(LossKind::Amgpd),
             "adds" | "add-s" | "adi" => Ok(LossKind::Adds),
             "add" => Ok(LossKind::Add),
+            "gsd" => Ok(LossKind::Gsd),
             other => Err(format!(
-                "unknown loss `{other}` (expected amgpd, adds or add)"
+                "unknown loss `{other}` (expected amgpd, gsd, adds or add)"
             )),
         }
     }
@@ -51,6 +56,50 @@ pub struct LossTargets {
     pub gp_metric: GpMetric,
     /// Model surface points, `[M, 3]`.
     pub model_points: Tensor<2>,
+    /// The symmetry group for GSD (`None`: GSD falls back to A(M)GPD).
+    pub group: Option<GroupTargets>,
+}
+
+/// An object's symmetry group for the GSD loss, in normalised units.
+#[derive(Debug, Clone)]
+pub struct GroupTargets {
+    /// The centre c, `[1, 1, 3, 1]`.
+    pub center: Tensor<4>,
+    /// r²/3, r = the bounding-sphere radius.
+    pub radius_sq_over_3: f64,
+    /// [`GroupDistance::rotation_functionals`](crate::metric::GroupDistance::rotation_functionals)
+    /// as columns, `[9, K]`.
+    pub functionals: Tensor<2>,
+    /// The functionals come in triples per coset of a continuous axis.
+    pub continuous: bool,
+    /// Every rotation is a symmetry (only the centre term remains).
+    pub spherical: bool,
+}
+
+impl GroupTargets {
+    /// Tensors of `group`, already in normalised units (see
+    /// [`GroupDistance::scaled`](crate::metric::GroupDistance::scaled)).
+    pub fn from_distance(group: &crate::metric::GroupDistance, device: &Device) -> GroupTargets {
+        let rows = group.rotation_functionals();
+        let k = rows.len();
+        let mut cols = vec![0f32; 9 * k.max(1)];
+        for (j, row) in rows.iter().enumerate() {
+            for (i, v) in row.iter().enumerate() {
+                cols[i * k.max(1) + j] = *v as f32;
+            }
+        }
+        let c = group.center;
+        GroupTargets {
+            center: Tensor::from_data(
+                TensorData::new(vec![c.x as f32, c.y as f32, c.z as f32], [1, 1, 3, 1]),
+                device,
+            ),
+            radius_sq_over_3: group.radius * group.radius / 3.0,
+            functionals: Tensor::from_data(TensorData::new(cols, [9, k.max(1)]), device),
+            continuous: group.continuous_axis.is_some(),
+            spherical: group.spherical || k == 0,
+        }
+    }
 }
 
 impl LossTargets {
@@ -75,7 +124,14 @@ impl LossTargets {
             gp_groups: ranges,
             gp_metric,
             model_points: Tensor::from_data(TensorData::new(pts, [m, 3]), device),
+            group: None,
         }
+    }
+
+    /// The same targets with the symmetry group GSD needs.
+    pub fn with_group(mut self, group: Option<GroupTargets>) -> LossTargets {
+        self.group = group;
+        self
     }
 }
 
@@ -159,13 +215,19 @@ pub fn pose_distance(
     r_gt: Tensor<3>,
     t_gt: Tensor<2>,
 ) -> Tensor<2> {
+    if kind == LossKind::Gsd {
+        if let Some(group) = &targets.group {
+            return gsd_distance(group, prediction, r_gt, t_gt);
+        }
+    }
     let [b, s, _] = prediction.quaternion.dims();
     let r_pred = quaternion_to_matrix(prediction.quaternion.clone());
     let t_pred = prediction.translation.clone();
     let r_gt = r_gt.unsqueeze_dim::<4>(1);
     let t_gt = t_gt.unsqueeze_dim::<3>(1);
     match kind {
-        LossKind::Amgpd => {
+        // GSD without a group (targets made without one): the object's A(M)GPD.
+        LossKind::Amgpd | LossKind::Gsd => {
             let pred = pose_points(&targets.gp_points, r_pred, t_pred);
             let gt = pose_points(&targets.gp_points, r_gt, t_gt);
             let mut per_group = Vec::with_capacity(targets.gp_groups.len());
@@ -203,6 +265,50 @@ pub fn pose_distance(
             d.mean_dim(2).reshape([b, s])
         }
     }
+}
+
+/// GSD of every predicted pixel pose to the ground truth, `[B, S]`, in normalised units:
+/// √(‖Δc‖² + r²/3 · min over S ∈ G of ‖Ṙ − R̂S‖_F²), the rotation term from one product of
+/// vec(R̂ᵀṘ) with the group's functionals (mirrors
+/// [`GroupDistance::rotation_term_from_functionals`](crate::metric::GroupDistance::rotation_term_from_functionals)).
+fn gsd_distance(
+    group: &GroupTargets,
+    prediction: &PosePrediction,
+    r_gt: Tensor<3>,
+    t_gt: Tensor<2>,
+) -> Tensor<2> {
+    let [b, s, _] = prediction.quaternion.dims();
+    let r_pred = quaternion_to_matrix(prediction.quaternion.clone()); // [B, S, 3, 3]
+    let r_gt = r_gt.unsqueeze_dim::<4>(1).expand([b, s, 3, 3]); // [B, S, 3, 3]
+                                                                // The centre's displacement (Ṙc + ṫ) − (R̂c + t̂).
+    let c = group.center.clone().expand([b, s, 3, 1]);
+    let pred_c =
+        r_pred.clone().matmul(c.clone()).reshape([b, s, 3]) + prediction.translation.clone();
+    let gt_c = r_gt.clone().matmul(c).reshape([b, s, 3]) + t_gt.unsqueeze_dim::<3>(1);
+    let dc2: Tensor<2> = (pred_c - gt_c).powi_scalar(2).sum_dim(2).reshape([b, s]);
+    if group.spherical {
+        return dc2.add_scalar(1e-12).sqrt();
+    }
+    // vec(Q), Q = R̂ᵀṘ, against the functionals: [B·S, K].
+    let q = r_gt.swap_dims(2, 3).matmul(r_pred).reshape([b * s, 9]);
+    let values = q.matmul(group.functionals.clone());
+    let best = if group.continuous {
+        let [_, k] = values.dims();
+        let v = values.reshape([b * s, k / 3, 3]);
+        let aqa = v.clone().narrow(2, 0, 1);
+        let trace = v.clone().narrow(2, 1, 1);
+        let skew = v.narrow(2, 2, 1);
+        let amplitude = ((trace - aqa.clone()).powi_scalar(2) + skew.powi_scalar(2))
+            .add_scalar(1e-12)
+            .sqrt();
+        (aqa + amplitude).max_dim(1).reshape([b, s])
+    } else {
+        values.max_dim(1).reshape([b, s])
+    };
+    let rotation = best.mul_scalar(-2.0).add_scalar(6.0).clamp_min(0.0);
+    (dc2 + rotation.mul_scalar(group.radius_sq_over_3))
+        .add_scalar(1e-12)
+        .sqrt()
 }
 
 /// The reference's confidence-weighted loss per sample, `[B]`: the mean over valid pixels of

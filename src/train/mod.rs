@@ -27,9 +27,12 @@ pub use batch::{gather_prediction, synthetic_crop, valid_output_pixels, Batch, S
 pub use dataset::{
     crop_options, default_r_n_m, load_one_sample, load_samples, object_ids, SampleSet,
 };
-pub use eval::{auc, distances, evaluate, ground_truth, predict, AucRow, EvalReport, Prediction};
+pub use eval::{
+    auc, distances, evaluate, ground_truth, predict, AucRow, EvalReport, PoseErrors, Prediction,
+};
 pub use loss::{
-    confidence_weighted, pose_distance, quaternion_to_matrix, LossKind, LossTargets, PosePrediction,
+    confidence_weighted, pose_distance, quaternion_to_matrix, GroupTargets, LossKind, LossTargets,
+    PosePrediction,
 };
 pub use model::{upsample_bilinear_2x, XyzNet, XyzNetConfig, XyzNetOutput};
 pub use objects::{ObjectModel, ObjectSet};

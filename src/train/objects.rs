@@ -29,6 +29,9 @@ pub struct ObjectModel {
     pub model_points_m: Vec<[f64; 3]>,
     /// Diameter in metres.
     pub diameter_m: f64,
+    /// The group symmetric distance in metres (the GSD loss); absent in runs made before it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub group_distance_m: Option<crate::metric::GroupDistance>,
 }
 
 impl ObjectModel {
@@ -65,6 +68,10 @@ impl ObjectModel {
             gp,
             model_points_m,
             diameter_m: analysed.report.diameter * to_m,
+            group_distance_m: Some(
+                crate::metric::GroupDistance::of_mesh(&analysed.mesh, &analysed.symmetry.set)
+                    .scaled(to_m),
+            ),
         }
     }
 

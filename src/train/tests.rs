@@ -47,6 +47,12 @@ fn distances_of(
         object.metric(),
         &object.points_normalised(R_N_M, 256),
         &device,
+    )
+    .with_group(
+        object
+            .group_distance_m
+            .as_ref()
+            .map(|g| GroupTargets::from_distance(&g.scaled(1.0 / R_N_M), &device)),
     );
     let s = preds.len();
     let mut q = Vec::new();
@@ -138,6 +144,52 @@ fn amgpd_loss_is_zero_at_every_symmetric_pose_and_positive_elsewhere() {
 }
 
 #[test]
+fn gsd_loss_is_zero_at_every_symmetric_pose_and_equals_the_library_gsd() {
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(11);
+    for name in [
+        "cube.ply",
+        "square_pyramid.ply",
+        "cylinder.ply",
+        "cone.ply",
+        "sphere.ply",
+        "asymmetric.ply",
+    ] {
+        let (object, set, to_m) = toy(name);
+        let group = object.group_distance_m.clone().expect("group distance");
+        let centre_m = Point3::from(set.center.coords * to_m);
+        let gt = Isometry3::from_parts(
+            Translation3::new(0.05, -0.02, 0.7),
+            random_rotation(&mut rng),
+        );
+        let sym = symmetric_rotations(&set, &mut rng);
+        let preds: Vec<Isometry3<f64>> = sym.iter().map(|s| compose(&gt, s, &centre_m)).collect();
+        let d = distances_of(LossKind::Gsd, &object, &gt, &preds);
+        for (s, d) in sym.iter().zip(&d) {
+            assert!(*d < 2e-3, "{name}: GSD {d} at the symmetric pose {s:?}");
+        }
+        // Random poses: the tensor loss is the library's GSD (normalised units, f32).
+        let preds: Vec<Isometry3<f64>> = (0..20)
+            .map(|_| {
+                let t = Translation3::new(
+                    rng.random_range(-0.02..0.02),
+                    rng.random_range(-0.02..0.02),
+                    0.7 + rng.random_range(-0.02..0.02),
+                );
+                Isometry3::from_parts(t, random_rotation(&mut rng))
+            })
+            .collect();
+        let d = distances_of(LossKind::Gsd, &object, &gt, &preds);
+        for (p, d) in preds.iter().zip(&d) {
+            let expect = group.distance(&gt, p) / R_N_M;
+            assert!(
+                (*d as f64 - expect).abs() < 1e-3 * (1.0 + expect),
+                "{name}: tensor GSD {d} vs library {expect}"
+            );
+        }
+    }
+}
+
+#[test]
 fn adds_loss_is_zero_at_symmetric_poses_and_add_is_not() {
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(5);
     let (object, set, to_m) = toy("cube.ply");
@@ -175,82 +227,106 @@ fn quaternion_to_matrix_matches_nalgebra() {
     }
 }
 
-/// Sum of A(M)GPD distances as a function of the raw prediction parameters (for finite
-/// differences), evaluated on `device`.
-fn loss_of(params: &[f32], object: &ObjectModel, device: &Device) -> Tensor<1> {
-    let targets = LossTargets::from_object(
+/// The loss targets of `object` for the gradient checks (64 model points, with its group).
+fn gradient_targets(object: &ObjectModel, device: &Device) -> LossTargets {
+    LossTargets::from_object(
         &object.gp_normalised(R_N_M),
         object.metric(),
         &object.points_normalised(R_N_M, 64),
         device,
-    );
-    let p = Tensor::<1>::from_data(TensorData::new(params.to_vec(), [7]), device);
+    )
+    .with_group(
+        object
+            .group_distance_m
+            .as_ref()
+            .map(|g| GroupTargets::from_distance(&g.scaled(1.0 / R_N_M), device)),
+    )
+}
+
+/// The distance `kind` of the pose given by the raw prediction parameters `p` (quaternion, then
+/// translation) to the identity pose, `[1]`.
+fn distance_of_params(
+    kind: LossKind,
+    p: Tensor<1>,
+    targets: &LossTargets,
+    device: &Device,
+) -> Tensor<1> {
     let prediction = PosePrediction {
         quaternion: p.clone().narrow(0, 0, 4).reshape([1, 1, 4]),
         translation: p.narrow(0, 4, 3).reshape([1, 1, 3]),
         confidence: Tensor::ones([1, 1], device),
     };
-    let r_gt = Tensor::<3>::from_data(
-        TensorData::new(
-            vec![1.0f32, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
-            [1, 3, 3],
-        ),
-        device,
+    let eye = TensorData::new(
+        vec![1.0f32, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+        [1, 3, 3],
     );
-    let t_gt = Tensor::<2>::from_data(TensorData::new(vec![0.0f32, 0.0, 0.0], [1, 3]), device);
-    pose_distance(LossKind::Amgpd, &targets, &prediction, r_gt, t_gt).reshape([1])
+    pose_distance(
+        kind,
+        targets,
+        &prediction,
+        Tensor::from_data(eye, device),
+        Tensor::from_data(TensorData::new(vec![0.0f32; 3], [1, 3]), device),
+    )
+    .reshape([1])
 }
 
-#[test]
-fn amgpd_gradients_match_finite_differences() {
-    // A generic pose (away from the min/max switching points of the GP distance).
+/// Autodiff gradients of `kind` equal central finite differences at a generic pose (away from
+/// the min/max switching points of the GP distance and of the group minimum).
+fn check_gradients_match_finite_differences(kind: LossKind, names: &[&str]) {
     let params = [0.9f32, 0.3, -0.2, 0.25, 0.1, -0.05, 0.08];
-    for name in ["square_pyramid.ply", "asymmetric.ply"] {
+    for name in names {
         let (object, _, _) = toy(name);
         let ad = Device::flex().autodiff();
-        let targets = LossTargets::from_object(
-            &object.gp_normalised(R_N_M),
-            object.metric(),
-            &object.points_normalised(R_N_M, 64),
-            &ad,
-        );
         let p = Tensor::<1>::from_data(TensorData::new(params.to_vec(), [7]), &ad).require_grad();
-        let prediction = PosePrediction {
-            quaternion: p.clone().narrow(0, 0, 4).reshape([1, 1, 4]),
-            translation: p.clone().narrow(0, 4, 3).reshape([1, 1, 3]),
-            confidence: Tensor::ones([1, 1], &ad),
-        };
-        let eye = TensorData::new(
-            vec![1.0f32, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
-            [1, 3, 3],
-        );
-        let d = pose_distance(
-            LossKind::Amgpd,
-            &targets,
-            &prediction,
-            Tensor::from_data(eye, &ad),
-            Tensor::from_data(TensorData::new(vec![0.0f32; 3], [1, 3]), &ad),
-        );
+        let d = distance_of_params(kind, p.clone(), &gradient_targets(&object, &ad), &ad);
         let grads = d.sum().backward();
         let g = p.grad(&grads).expect("gradient of the parameters");
         let g = g.into_data().try_into_vec::<f32>().expect("f32");
 
         let plain = Device::flex();
+        let targets = gradient_targets(&object, &plain);
+        let f = |x: [f32; 7]| {
+            let p = Tensor::<1>::from_data(TensorData::new(x.to_vec(), [7]), &plain);
+            distance_of_params(kind, p, &targets, &plain).into_scalar::<f32>()
+        };
         let eps = 1e-3f32;
         for i in 0..7 {
             let mut up = params;
             let mut down = params;
             up[i] += eps;
             down[i] -= eps;
-            let f = |x: &[f32]| loss_of(x, &object, &plain).into_scalar::<f32>();
-            let fd = (f(&up) - f(&down)) / (2.0 * eps);
+            let fd = (f(up) - f(down)) / (2.0 * eps);
             assert!(
                 (fd - g[i]).abs() <= 2e-3 + 2e-2 * fd.abs(),
-                "{name}: d/dp{i}: autodiff {} vs finite difference {fd}",
+                "{kind:?} on {name}: d/dp{i}: autodiff {} vs finite difference {fd}",
                 g[i]
             );
         }
     }
+}
+
+#[test]
+fn amgpd_gradients_match_finite_differences() {
+    check_gradients_match_finite_differences(
+        LossKind::Amgpd,
+        &["square_pyramid.ply", "asymmetric.ply"],
+    );
+}
+
+/// The GSD loss's closed form for continuous axes (a square root of an amplitude) and its group
+/// maximum differentiate like the function they compute.
+#[test]
+fn gsd_gradients_match_finite_differences() {
+    check_gradients_match_finite_differences(
+        LossKind::Gsd,
+        &[
+            "square_pyramid.ply",
+            "cube.ply",
+            "cone.ply",
+            "cylinder.ply",
+            "asymmetric.ply",
+        ],
+    );
 }
 
 #[test]

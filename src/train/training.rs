@@ -212,6 +212,11 @@ pub(crate) fn loss_targets(
                 &o.points_normalised(r_n_m, n_points),
                 device,
             )
+            .with_group(
+                o.group_distance_m.as_ref().map(|g| {
+                    super::loss::GroupTargets::from_distance(&g.scaled(1.0 / r_n_m), device)
+                }),
+            )
         })
         .collect()
 }
@@ -353,6 +358,21 @@ pub fn train(
         crate::util::write_atomic(&run.metrics(), b"")?;
     }
     let parameters = super::learnable_parameters(&net);
+    // GSD needs each object's symmetry group; objects saved before it existed have none, and a
+    // silent fallback to A(M)GPD would train another loss than the one asked for.
+    if config.loss == LossKind::Gsd {
+        if let Some(o) = objects
+            .objects
+            .iter()
+            .find(|o| o.group_distance_m.is_none())
+        {
+            return Err(Error::Training(format!(
+                "loss gsd: object {} was stored without its symmetry group (a run made before \
+                 the GSD loss); start a new run",
+                o.obj_id
+            )));
+        }
+    }
     let targets = loss_targets(objects, r_n_m, config.model_points, &ad);
     let class_of = |id: u32| objects.class_of(id).unwrap_or(0);
 

@@ -99,7 +99,7 @@ fn a_small_xyznet_overfits_a_handful_of_synthetic_crops_then_evaluates_and_resum
         "eval", "--run", run_s, "--data", data_s, "--json", "-",
     ]))
     .expect("eval JSON");
-    for key in ["adds_auc", "add_or_adds_auc", "amgpd_auc"] {
+    for key in ["adds_auc", "add_or_adds_auc", "amgpd_auc", "gsd_auc"] {
         let v = report[key].as_f64().unwrap_or(-1.0);
         assert!((0.0..=100.0).contains(&v), "{key} = {v}");
     }
@@ -149,6 +149,48 @@ fn a_small_xyznet_overfits_a_handful_of_synthetic_crops_then_evaluates_and_resum
         Some(&320)
     );
     assert_eq!(l2[l.len()].0, 310);
+
+    // The GSD loss end to end on the same crops: it trains and its run evaluates with GSD.
+    let run_gsd = tmp.path().join("run_gsd");
+    let run_gsd_s = run_gsd.to_str().unwrap();
+    ok(&[
+        "train",
+        "--data",
+        data_s,
+        "--models",
+        models,
+        "--objects",
+        "5",
+        "--loss",
+        "gsd",
+        "--steps",
+        "120",
+        "--batch-size",
+        "4",
+        "--width-mult",
+        "0.125",
+        "--resolution",
+        "64",
+        "--seed",
+        "1",
+        "--no-augment",
+        "--log-every",
+        "10",
+        "--out",
+        run_gsd_s,
+    ]);
+    let g = losses(&run_gsd);
+    let (first, last) = (g[0].1, g.last().unwrap().1);
+    assert!(
+        last * 3.0 <= first,
+        "the GSD loss fell only from {first} to {last} (need 3×): {g:?}"
+    );
+    let report: serde_json::Value = serde_json::from_str(&ok(&[
+        "eval", "--run", run_gsd_s, "--data", data_s, "--json", "-",
+    ]))
+    .expect("eval JSON");
+    let gsd_auc = report["gsd_auc"].as_f64().unwrap_or(-1.0);
+    assert!((0.0..=100.0).contains(&gsd_auc), "gsd_auc = {gsd_auc}");
 }
 
 #[test]
