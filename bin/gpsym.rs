@@ -986,10 +986,7 @@ fn non_negative_f64(s: &str) -> std::result::Result<f64, String> {
 }
 
 fn report_options(a: &AnalysisArgs, meshes: &[Mesh]) -> ReportOptions {
-    let style = match a.gp_style {
-        StyleArg::Paper => GpStyle::Paper,
-        StyleArg::Es6d => GpStyle::Es6d,
-    };
+    let style = gp_style(a);
     let radius = match (style, a.gp_radius) {
         (GpStyle::Es6d, None) => Some(
             meshes
@@ -1108,27 +1105,25 @@ fn report_failures(failed: &[ErrorEntry], total: usize) -> Option<ExitCode> {
     Some(ExitCode::from(2))
 }
 
+/// Whether `analyze` certifies: `--certify`, or the paper style without `--no-certify`.
+fn certifies(a: &AnalyzeArgs) -> bool {
+    a.certify || (!a.no_certify && matches!(a.analysis.gp_style, StyleArg::Paper))
+}
+
+fn gp_style(args: &AnalysisArgs) -> GpStyle {
+    match args.gp_style {
+        StyleArg::Paper => GpStyle::Paper,
+        StyleArg::Es6d => GpStyle::Es6d,
+    }
+}
+
 /// Puts a certificate into every report (one shared sample set and graph for all objects).
 /// A failed certification becomes that input's error (the batch goes on).
 fn certify_all(outcomes: &mut [Outcome<Analysed>], args: &AnalysisArgs, samples: usize) {
-    use gpsym::validate::{certify, SampleSet, ValidationOptions};
-    let style = match args.gp_style {
-        StyleArg::Paper => GpStyle::Paper,
-        StyleArg::Es6d => GpStyle::Es6d,
-    };
-    let set = SampleSet::shared(samples, 12);
-    let opts = ValidationOptions::default();
     for o in outcomes.iter_mut() {
         let Ok(an) = &mut o.result else { continue };
-        let t = std::time::Instant::now();
-        match certify(an, style, &opts, &set) {
-            Ok(c) => {
-                an.report
-                    .timings_ms
-                    .insert("certify".into(), t.elapsed().as_secs_f64() * 1e3);
-                an.report.certificate = Some(c);
-            }
-            Err(e) => o.result = Err(e),
+        if let Err(e) = gpsym::validate::attach_certificate(an, gp_style(args), samples) {
+            o.result = Err(e);
         }
     }
 }
@@ -1154,10 +1149,18 @@ fn run_analyze(a: AnalyzeArgs) -> Result<ExitCode> {
     if let Some(jsonl) = &a.batch.jsonl {
         let opts = streaming_report_options(&a.analysis)?;
         let sink = JsonlSink::open(jsonl, a.batch.resume)?;
+        // Each line is the report `--json` gives, its certificate included.
+        let certify = certifies(&a).then(|| gp_style(&a.analysis));
         let (summary, _) = stream_jsonl(
             &files,
             &sink,
-            |f| Ok(gpsym::report::analyze_file(f, &opts)?.report),
+            |f| {
+                let mut an = gpsym::report::analyze_file(f, &opts)?;
+                if let Some(style) = certify {
+                    gpsym::validate::attach_certificate(&mut an, style, a.certify_samples)?;
+                }
+                Ok(an.report)
+            },
             |_: &gpsym::report::AnalyzeReport| (),
         )?;
         return Ok(stream_exit(&summary, jsonl, true));
@@ -1170,8 +1173,7 @@ fn run_analyze(a: AnalyzeArgs) -> Result<ExitCode> {
             return Err(e.into());
         }
     }
-    let certify = a.certify || (!a.no_certify && matches!(a.analysis.gp_style, StyleArg::Paper));
-    if certify {
+    if certifies(&a) {
         certify_all(&mut outcomes, &a.analysis, a.certify_samples);
     }
     // The JSON keeps input order, with an error entry for each failed input.

@@ -47,8 +47,10 @@ cargo test --all-features "$@" 2>&1 | tee target/ci/test.log
 step "clippy -D warnings on the examples and benches (--all-features)"
 cargo build --all-features --examples --benches
 
-# One closing line for the whole run: the sum over every test binary and the doctests.
-summary=$(awk '/^test result:/ { p += $4; f += $6 } END { printf "tests: %d passed, %d failed", p, f }' target/ci/test.log)
+# One closing line for the whole run: the sum over every test binary and the doctests, then the
+# Python tests (below).
+rust_passed=$(awk '/^test result:/ { p += $4 } END { print p + 0 }' target/ci/test.log)
+rust_failed=$(awk '/^test result:/ { f += $6 } END { print f + 0 }' target/ci/test.log)
 
 # The test build's binary (same features and profile: `cargo run` would rebuild the dependency
 # graph without the dev-dependencies' feature unification).
@@ -63,8 +65,20 @@ test -s target/ci/assets.rrd || { echo "error: validate --rrd wrote no recording
 # exit 1 on any incorrect minimum).
 "$GPSYM" validate "$GPSYM_SHARED/data/tless/models" "$GPSYM_SHARED/data/ycbv/models"
 
-unset RUSTC_WORKSPACE_WRAPPER CLIPPY_ARGS
-step "cargo clippy --workspace --all-targets -- -D warnings (default features, Python crate)"
-cargo clippy --workspace --all-targets -- -D warnings
+# The Python package (scripts/test_python.sh: a venv, the wheel, pytest with numpy, Ray and
+# torch). Its wheel is built in the dev profile of the shared target dir (deps at opt-level 3,
+# as the test build), still under clippy-driver: that lints the Python crate and the library
+# without features. The README's `pip install ./python` builds the release wheel.
+step "Python package: wheel, pytest (numpy, Ray with 2 workers, torch)"
+MATURIN_PEP517_ARGS="--profile dev" GPSYM_TEST_TORCH=1 GPSYM_BIN="$GPSYM" \
+    scripts/test_python.sh 2>&1 | tee target/ci/python.log
+
+# The default-feature binary (`cargo install --path .`: no rerun, no trainer) compiles its
+# fallbacks, linted; its dependencies are those of the wheel's build plus clap and plotters.
+step "the default-feature binary (clippy -D warnings)"
+cargo build --bin gpsym
+
 step "all passed"
-echo "$summary"
+# pytest -q ends with "N passed[, M skipped] in T s".
+py_passed=$(awk '/ passed/ { for (i = 1; i < NF; i++) if ($(i + 1) ~ /^passed/) p = $i } END { print p + 0 }' target/ci/python.log)
+echo "tests: $((rust_passed + py_passed)) passed, $rust_failed failed (Rust $rust_passed, Python $py_passed)"

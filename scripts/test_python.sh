@@ -10,6 +10,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 VENV="${1:-${CARGO_TARGET_DIR:-target}/pyvenv}"
+[ $# -gt 0 ] && shift  # the rest goes to pytest
 PY="${PYTHON:-python3}"
 [ -x "$VENV/bin/python" ] || "$PY" -m venv "$VENV"
 PIP=("$VENV/bin/python" -m pip -q --disable-pip-version-check)

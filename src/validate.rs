@@ -497,6 +497,27 @@ pub fn bytes_per_sample(k: usize) -> u64 {
     160 + 8 * k as u64
 }
 
+/// Certifies the loss an analysis emits ([`certify`] on the process-wide [`SampleSet::shared`]
+/// set of `samples` rotations, 12 neighbours) and puts the certificate, and its time as
+/// `timings_ms.certify`, in the report: what `gpsym analyze` does to every report, streamed or
+/// not, and what the Python package's `analyze` does.
+pub fn attach_certificate(
+    analysed: &mut Analysed,
+    style: crate::gp::GpStyle,
+    samples: usize,
+) -> Result<()> {
+    check_sample_budget(samples, 12)?;
+    let t = Instant::now();
+    let set = SampleSet::shared(samples, 12);
+    let c = certify(analysed, style, &ValidationOptions::default(), &set)?;
+    analysed
+        .report
+        .timings_ms
+        .insert("certify".into(), t.elapsed().as_secs_f64() * 1e3);
+    analysed.report.certificate = Some(c);
+    Ok(())
+}
+
 /// Checks a validation's sample count and neighbour count before anything is allocated: within
 /// [`MIN_SAMPLES`]…[`MAX_SAMPLES`], 1…[`MAX_NEIGHBOURS`] neighbours, and a memory need
 /// ([`bytes_per_sample`]) within what the system has available. Errors give the limit and why.

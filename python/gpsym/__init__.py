@@ -84,10 +84,18 @@ class Analysis:
         gp_style: str = "paper",
         gp_radius: Optional[float] = None,
         seed: int = 7,
+        certify: Optional[bool] = None,
+        certify_samples: int = 100_000,
     ) -> "Analysis":
-        """Loads and analyses a .ply / .obj / .pcd file. ``unit`` is "mm", "m" or None (guessed
-        from the size, as the CLI does)."""
-        return cls(_gpsym.Analysis.from_file(os.fspath(path), unit, gp_style, gp_radius, seed))
+        """Loads and analyses a .ply / .obj / .pcd file. ``unit`` is the CLI's ``--unit``: "mm",
+        "cm", "m", "in" or millimetres per unit as a string ("25.4"); None guesses it from the
+        size. ``certify`` (None: on for the paper style, as in the CLI) validates the emitted
+        loss over ``certify_samples`` rotations and puts the certificate in the report."""
+        return cls(
+            _gpsym.Analysis.from_file(
+                os.fspath(path), unit, gp_style, gp_radius, seed, certify, certify_samples
+            )
+        )
 
     @classmethod
     def from_arrays(
@@ -100,9 +108,11 @@ class Analysis:
         gp_style: str = "paper",
         gp_radius: Optional[float] = None,
         seed: int = 7,
+        certify: Optional[bool] = None,
+        certify_samples: int = 100_000,
     ) -> "Analysis":
         """Analyses a mesh given as arrays: vertices (n, 3), faces (m, 3) vertex indices, or None
-        for a point cloud."""
+        for a point cloud; the options are those of :meth:`from_file`."""
         v = np.ascontiguousarray(vertices, dtype=np.float64)
         f = (
             np.zeros((0, 3), dtype=np.int64)
@@ -113,7 +123,11 @@ class Analysis:
             raise InvalidOptionError(
                 f"{source}: vertices must be (n, 3) and faces (m, 3); got {v.shape} and {f.shape}"
             )
-        return cls(_gpsym.Analysis.from_arrays(v, f, source, unit, gp_style, gp_radius, seed))
+        return cls(
+            _gpsym.Analysis.from_arrays(
+                v, f, source, unit, gp_style, gp_radius, seed, certify, certify_samples
+            )
+        )
 
     def to_dict(self) -> Dict[str, Any]:
         """The report (docs/report-schema.md), a fresh copy."""
@@ -306,10 +320,19 @@ def analyze(
     gp_style: str = "paper",
     gp_radius: Optional[float] = None,
     seed: int = 7,
+    certify: Optional[bool] = None,
+    certify_samples: int = 100_000,
 ) -> Dict[str, Any]:
-    """The report of one mesh file as a dict, exactly the CLI's ``gpsym analyze --json``."""
+    """The report of one mesh file as a dict, exactly the CLI's ``gpsym analyze --json`` (its
+    certificate included; options as :meth:`Analysis.from_file`)."""
     return Analysis.from_file(
-        path, unit=unit, gp_style=gp_style, gp_radius=gp_radius, seed=seed
+        path,
+        unit=unit,
+        gp_style=gp_style,
+        gp_radius=gp_radius,
+        seed=seed,
+        certify=certify,
+        certify_samples=certify_samples,
     ).to_dict()
 
 
@@ -322,10 +345,20 @@ def analyze_arrays(
     gp_style: str = "paper",
     gp_radius: Optional[float] = None,
     seed: int = 7,
+    certify: Optional[bool] = None,
+    certify_samples: int = 100_000,
 ) -> Dict[str, Any]:
     """The report of a mesh given as arrays (faces None = a point cloud) as a dict."""
     return Analysis.from_arrays(
-        vertices, faces, unit=unit, source=source, gp_style=gp_style, gp_radius=gp_radius, seed=seed
+        vertices,
+        faces,
+        unit=unit,
+        source=source,
+        gp_style=gp_style,
+        gp_radius=gp_radius,
+        seed=seed,
+        certify=certify,
+        certify_samples=certify_samples,
     ).to_dict()
 
 
@@ -335,15 +368,18 @@ def validate(
     metric: str = "amgpd",
     samples: int = 100_000,
     neighbours: int = 12,
+    allow_coarse: bool = False,
 ) -> Dict[str, Any]:
     """The validation report (``gpsym validate --json``, one object) of a loss over SO(3):
-    metric "amgpd", "agpd", "adds" or "add"."""
+    metric "amgpd", "agpd", "gsd", "adds" or "add". A sample count too coarse for the object's
+    symmetries raises :class:`InvalidOptionError`, as the CLI refuses it, unless
+    ``allow_coarse``."""
     a = (
         path_or_analysis
         if isinstance(path_or_analysis, Analysis)
         else Analysis.from_file(path_or_analysis)
     )
-    return json.loads(a._inner.validate_json(metric, samples, neighbours))
+    return json.loads(a._inner.validate_json(metric, samples, neighbours, allow_coarse))
 
 
 def models_info(paths: Union[PathLike, Sequence[PathLike]], *, unit: Optional[str] = None) -> Dict[str, Any]:

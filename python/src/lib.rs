@@ -12,7 +12,7 @@ use gpsym::gp::{GpOptions, GpStyle};
 use gpsym::mesh::Mesh;
 use gpsym::report::{analyze_file, analyze_mesh, Analysed, ReportOptions, Unit};
 use gpsym::symmetry::AnalysisOptions;
-use gpsym::validate::{validate_object, LossKind, ValidationOptions};
+use gpsym::validate::{LossKind, ValidationOptions};
 use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3};
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray2, PyReadonlyArray3};
@@ -81,33 +81,51 @@ fn report_options(
     gp_radius: Option<f64>,
     seed: u64,
 ) -> PyResult<ReportOptions> {
-    let unit = match unit {
-        None => None,
-        Some("mm") => Some(Unit::Mm),
-        Some("m") => Some(Unit::M),
-        Some(u) => return Err(invalid(format!("unit {u:?}: expected \"mm\" or \"m\""))),
-    };
-    let style = match gp_style {
-        "paper" => GpStyle::Paper,
-        "es6d" => GpStyle::Es6d,
-        s => {
-            return Err(invalid(format!(
-                "gp_style {s:?}: expected \"paper\" or \"es6d\""
-            )))
-        }
-    };
+    // The CLI's `--unit`: mm, cm, m, in, or millimetres per mesh unit.
+    let unit = unit
+        .map(|u| u.parse::<Unit>())
+        .transpose()
+        .map_err(py_err)?;
     Ok(ReportOptions {
         analysis: AnalysisOptions {
             seed,
             ..AnalysisOptions::default()
         },
         gp: GpOptions {
-            style,
+            style: gp_style_of(gp_style)?,
             radius: gp_radius,
             ..GpOptions::default()
         },
         unit,
     })
+}
+
+fn gp_style_of(gp_style: &str) -> PyResult<GpStyle> {
+    match gp_style {
+        "paper" => Ok(GpStyle::Paper),
+        "es6d" => Ok(GpStyle::Es6d),
+        s => Err(invalid(format!(
+            "gp_style {s:?}: expected \"paper\" or \"es6d\""
+        ))),
+    }
+}
+
+/// The CLI's certificate (`analyze --certify`; on by default for the paper style): the
+/// emitted loss validated over `samples` rotations, with the GSD fallback, put in the report.
+fn certify_into(
+    an: &mut Analysed,
+    certify: Option<bool>,
+    gp_style: &str,
+    samples: usize,
+) -> gpsym::Result<()> {
+    let style = match gp_style {
+        "es6d" => GpStyle::Es6d,
+        _ => GpStyle::Paper,
+    };
+    if certify.unwrap_or(style == GpStyle::Paper) {
+        gpsym::validate::attach_certificate(an, style, samples)?;
+    }
+    Ok(())
 }
 
 /// One analysed mesh: the report, the symmetry analysis and the mesh itself.
@@ -120,7 +138,8 @@ struct Analysis {
 impl Analysis {
     /// Loads and analyses a mesh file (.ply, .obj, .pcd).
     #[staticmethod]
-    #[pyo3(signature = (path, unit=None, gp_style="paper", gp_radius=None, seed=7))]
+    #[pyo3(signature = (path, unit=None, gp_style="paper", gp_radius=None, seed=7, certify=None, certify_samples=100_000))]
+    #[allow(clippy::too_many_arguments)]
     fn from_file(
         py: Python<'_>,
         path: PathBuf,
@@ -128,9 +147,17 @@ impl Analysis {
         gp_style: &str,
         gp_radius: Option<f64>,
         seed: u64,
+        certify: Option<bool>,
+        certify_samples: usize,
     ) -> PyResult<Analysis> {
         let opts = report_options(unit, gp_style, gp_radius, seed)?;
-        let an = py.detach(|| analyze_file(&path, &opts)).map_err(py_err)?;
+        let an = py
+            .detach(|| {
+                let mut an = analyze_file(&path, &opts)?;
+                certify_into(&mut an, certify, gp_style, certify_samples)?;
+                Ok::<_, gpsym::Error>(an)
+            })
+            .map_err(py_err)?;
         Ok(Analysis {
             inner: Arc::new(an),
         })
@@ -139,7 +166,7 @@ impl Analysis {
     /// Analyses a mesh given as arrays: vertices (n, 3) float64, faces (m, 3) int64 or an
     /// empty (0, 3) array for a point cloud.
     #[staticmethod]
-    #[pyo3(signature = (vertices, faces, source, unit=None, gp_style="paper", gp_radius=None, seed=7))]
+    #[pyo3(signature = (vertices, faces, source, unit=None, gp_style="paper", gp_radius=None, seed=7, certify=None, certify_samples=100_000))]
     #[allow(clippy::too_many_arguments)]
     fn from_arrays(
         py: Python<'_>,
@@ -150,6 +177,8 @@ impl Analysis {
         gp_style: &str,
         gp_radius: Option<f64>,
         seed: u64,
+        certify: Option<bool>,
+        certify_samples: usize,
     ) -> PyResult<Analysis> {
         let opts = report_options(unit, gp_style, gp_radius, seed)?;
         let v = vertices.as_array();
@@ -186,7 +215,9 @@ impl Analysis {
         let an = py
             .detach(|| {
                 let mesh = Mesh::new(source.as_str(), verts, tris)?;
-                analyze_mesh(mesh, &opts, 0.0)
+                let mut an = analyze_mesh(mesh, &opts, 0.0)?;
+                certify_into(&mut an, certify, gp_style, certify_samples)?;
+                Ok::<_, gpsym::Error>(an)
             })
             .map_err(py_err)?;
         Ok(Analysis {
@@ -255,26 +286,32 @@ impl Analysis {
         points_array(&pts).into_pyarray(py)
     }
 
-    /// The validation report of `metric` ("amgpd", "agpd", "adds", "add") as JSON text.
-    #[pyo3(signature = (metric="amgpd", samples=100_000, neighbours=12))]
+    /// The validation report of `metric` ("amgpd", "agpd", "gsd", "adds", "add") as JSON text.
+    /// A sample set too coarse for the object's symmetries is an error, as in the CLI, unless
+    /// `allow_coarse`.
+    #[pyo3(signature = (metric="amgpd", samples=100_000, neighbours=12, allow_coarse=false))]
     fn validate_json(
         &self,
         py: Python<'_>,
         metric: &str,
         samples: usize,
         neighbours: usize,
+        allow_coarse: bool,
     ) -> PyResult<String> {
+        use gpsym::validate::{check_sample_budget, check_sampling, validate_object_on, SampleSet};
         let loss = match metric {
             "amgpd" => LossKind::Amgpd,
             "agpd" => LossKind::Agpd,
+            "gsd" => LossKind::Gsd,
             "adds" => LossKind::Adds,
             "add" => LossKind::Add,
             m => {
                 return Err(invalid(format!(
-                    "metric {m:?}: expected \"amgpd\", \"agpd\", \"adds\" or \"add\""
+                    "metric {m:?}: expected \"amgpd\", \"agpd\", \"gsd\", \"adds\" or \"add\""
                 )))
             }
         };
+        check_sample_budget(samples, neighbours).map_err(py_err)?;
         let opts = ValidationOptions {
             samples,
             neighbours,
@@ -282,7 +319,13 @@ impl Analysis {
         };
         let inner = Arc::clone(&self.inner);
         let v = py
-            .detach(move || validate_object(&inner, loss, &opts))
+            .detach(move || {
+                let set = SampleSet::new(opts.samples, opts.neighbours);
+                if !allow_coarse {
+                    check_sampling(&inner, &opts, &set)?;
+                }
+                validate_object_on(&inner, loss, &opts, &set)
+            })
             .map_err(py_err)?;
         serde_json::to_string(&v.report).map_err(|e| invalid(e.to_string()))
     }

@@ -101,13 +101,24 @@ def test_models_info_equals_cli(repo, gpsym_bin, tmp_path):
 
 def test_validate_dict_equals_cli(repo, gpsym_bin, tmp_path):
     out = tmp_path / "v.json"
-    r = run_cli(gpsym_bin, "validate", "assets/square_pyramid.ply", "--samples", "5000", "--json", out)
+    r = run_cli(gpsym_bin, "validate", "assets/square_pyramid.ply", "--samples", "20000", "--json", out)
     assert r.returncode == 0, r.stderr
     (cli,) = json.loads(out.read_text())
-    mine = gpsym.validate("assets/square_pyramid.ply", samples=5000)
+    mine = gpsym.validate("assets/square_pyramid.ply", samples=20000)
     assert strip_timings(mine) == strip_timings(cli)
     a = gpsym.Analysis.from_file("assets/square_pyramid.ply")
-    assert strip_timings(gpsym.validate(a, samples=5000, metric="adds"))["metric"] == "ADD-S"
+    assert strip_timings(gpsym.validate(a, samples=20000, metric="adds"))["metric"] == "ADD-S"
+    assert gpsym.validate(a, samples=20000, metric="gsd")["metric"] == "GSD"
+
+
+def test_validate_refuses_a_coarse_sample_set_like_the_cli(gpsym_bin):
+    # 5000 samples cannot tell the pyramid's 90° symmetries apart: the CLI refuses them.
+    r = run_cli(gpsym_bin, "validate", "assets/square_pyramid.ply", "--samples", "5000")
+    assert r.returncode == 2
+    with pytest.raises(gpsym.InvalidOptionError) as e:
+        gpsym.validate("assets/square_pyramid.ply", samples=5000)
+    assert str(e.value) in r.stderr, (str(e.value), r.stderr)
+    assert gpsym.validate("assets/square_pyramid.ply", samples=5000, allow_coarse=True)["samples"] == 5000
 
 
 def gp_numpy(groups, metric, R_est, t_est, R_gt, t_gt):
@@ -193,7 +204,16 @@ def test_bad_inputs_raise_the_cli_errors(repo, gpsym_bin, tmp_path):
     with pytest.raises(gpsym.MeshError, match="non-finite"):
         gpsym.analyze_arrays([[0, 0, 0], [1, 0, 0], [np.nan, 1, 0]], [[0, 1, 2]])
     with pytest.raises(gpsym.InvalidOptionError, match="unit"):
-        gpsym.analyze(str(repo / "assets/cube.ply"), unit="inch")
+        gpsym.analyze(str(repo / "assets/cube.ply"), unit="furlong")
+    # The CLI's units reach the report: the same cube read in inches is 25.4× larger in BOP's mm.
+    in_mm = gpsym.analyze(str(repo / "assets/cube.ply"), unit="mm", certify=False)
+    in_in = gpsym.analyze(str(repo / "assets/cube.ply"), unit="in", certify=False)
+    assert (in_in["unit"], in_in["unit_guessed"]) == ("in", False)
+    assert "certificate" not in in_in
+    assert in_in["diameter"] == pytest.approx(in_mm["diameter"])  # mesh units, unchanged
+    (info_mm,) = gpsym.models_info(str(repo / "assets/cube.ply"), unit="mm").values()
+    (info_in,) = gpsym.models_info(str(repo / "assets/cube.ply"), unit="in").values()
+    assert info_in["diameter"] == pytest.approx(25.4 * info_mm["diameter"])
     a = gpsym.Analysis.from_file(repo / "assets/cube.ply")
     with pytest.raises(gpsym.InvalidOptionError, match="not a rotation"):
         gpsym.agpd(a, 2 * np.eye(3), np.zeros(3), np.eye(3), np.zeros(3))

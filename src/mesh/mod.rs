@@ -290,7 +290,11 @@ pub fn scan_meshes(paths: &[PathBuf]) -> Result<MeshScan> {
             path: path.to_path_buf(),
             message,
         };
-        let meta = std::fs::metadata(path).map_err(|e| file_err(e.to_string()))?;
+        // A mesh-named path that cannot be read fails as `Mesh::load` would, with its message.
+        let meta = std::fs::metadata(path).map_err(|e| match Format::from_path(path) {
+            Some(_) => Error::mesh(path, MeshProblem::Io(e.to_string())),
+            None => file_err(e.to_string()),
+        })?;
         if meta.is_file() {
             let real = std::fs::canonicalize(path).map_err(|e| file_err(e.to_string()))?;
             if seen_files.insert(real) {
