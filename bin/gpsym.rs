@@ -137,6 +137,17 @@ enum LossArg {
     /// The group symmetric distance GSD (RMS displacement of the bounding sphere, minimised
     /// over the symmetry group; only correct minima by construction).
     Gsd,
+    /// The loss the certificate certifies (as `analyze` does): the object's A(M)GPD when it
+    /// has only correct minima, else GSD. The report names the construction and the rejected
+    /// ones.
+    Certified,
+}
+
+/// What `gpsym validate` validates per object: one distance, or the certified loss.
+#[derive(Clone, Copy)]
+enum Chosen {
+    Loss(gpsym::validate::LossKind),
+    Certified(GpStyle),
 }
 
 #[derive(Args)]
@@ -167,6 +178,11 @@ struct ValidateArgs {
     /// Write PNG figures: the three panels and the Fig. 1 sweep (for several objects, a directory).
     #[arg(long, conflicts_with = "jsonl")]
     png: Option<PathBuf>,
+    /// With --metric certified: also show each construction the certificate rejected, beside
+    /// the certified one (`<name>_rejected_<metric>.png` with --png, `rejected/<metric>` in the
+    /// rerun recording, a line in the output).
+    #[arg(long)]
+    show_rejected: bool,
     /// An object known to have incorrect minima (a path suffix such as `obj_000027.ply`;
     /// repeatable): it does not fail the run, but it does when it no longer has any (stale).
     #[arg(long = "known-incorrect")]
@@ -477,6 +493,25 @@ impl PngPlan {
         }
     }
 
+    /// The figure of the construction `metric` that the certificate rejected for `name`:
+    /// `<stem>_rejected_<metric>.png` next to the one figure, or `<name>_rejected_<metric>.png`
+    /// in the directory (`icosahedron_rejected_agpd.png`).
+    fn rejected_path(&self, name: &str, metric: &str) -> PathBuf {
+        let metric = metric
+            .to_lowercase()
+            .replace(|c: char| !c.is_ascii_alphanumeric(), "");
+        match self {
+            PngPlan::One(png) => {
+                let stem = png
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default();
+                png.with_file_name(format!("{stem}_rejected_{metric}.png"))
+            }
+            PngPlan::Dir(dir) => dir.join(format!("{name}_rejected_{metric}.png")),
+        }
+    }
+
     /// The figure and sweep paths of the object `name`.
     fn paths(&self, name: &str) -> (PathBuf, PathBuf) {
         match self {
@@ -496,52 +531,37 @@ impl PngPlan {
 }
 
 fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
+    use gpsym::validate::ValidationOptions;
     use gpsym::validate::{check_sample_budget, check_sampling, LossKind, SampleSet};
-    use gpsym::validate::{validate_object_on, ValidationOptions};
     check_sample_budget(a.samples, a.neighbours)?;
+    if a.show_rejected && !matches!(a.metric, LossArg::Certified) {
+        bail!(
+            "--show-rejected needs --metric certified (only the certificate rejects constructions)"
+        );
+    }
     #[allow(unused_mut, clippy::let_unit_value)]
     let mut viz = open_viz(&a.viz)?;
     let files = a.batch.select(collect_inputs(&a.paths)?);
     let json_stdout = a.json.as_deref() == Some(Path::new("-"));
     let loss = match a.metric {
-        LossArg::Amgpd => LossKind::Amgpd,
+        LossArg::Amgpd | LossArg::Certified => LossKind::Amgpd,
         LossArg::Agpd => LossKind::Agpd,
         LossArg::Adds => LossKind::Adds,
         LossArg::Add => LossKind::Add,
         LossArg::Gsd => LossKind::Gsd,
     };
+    let chosen = match a.metric {
+        LossArg::Certified => Chosen::Certified(gp_style(a.analysis.gp_style)),
+        _ => Chosen::Loss(loss),
+    };
+    // The certificate validates A(M)GPD, then GSD: both with A(M)GPD's options.
     let opts = ValidationOptions {
         samples: a.samples,
         neighbours: a.neighbours,
         ..ValidationOptions::for_loss(loss)
     };
     if let Some(jsonl) = &a.batch.jsonl {
-        let ropts = streaming_report_options(&a.analysis)?;
-        let sink = JsonlSink::open(jsonl, a.batch.resume)?;
-        let set = SampleSet::new(opts.samples, opts.neighbours);
-        let (summary, bad) = stream_jsonl(
-            &files,
-            &sink,
-            |f| {
-                let an = gpsym::report::analyze_file(f, &ropts)?;
-                Ok(validate_object_on(&an, loss, &opts, &set)?.report)
-            },
-            |r: &gpsym::landscape::ValidateReport| {
-                let known = a
-                    .known_incorrect
-                    .iter()
-                    .any(|k| r.source.ends_with(k.as_str()));
-                r.incorrect_minima > 0 && !known
-            },
-        )?;
-        let new_bad = bad.iter().filter(|b| **b).count();
-        if new_bad > 0 {
-            eprintln!(
-                "{new_bad} object(s) have incorrect minima (see {})",
-                jsonl.display()
-            );
-        }
-        return Ok(stream_exit(&summary, jsonl, new_bad == 0));
+        return validate_jsonl(&a, jsonl, &files, chosen, &opts);
     }
     let mut analysed = analyze_all(&files, &a.analysis, a.json.is_some(), a.fail_fast)?;
     if files.len() == 1 {
@@ -564,17 +584,16 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
         }
     }
     // Outputs that fail are reported at the end, after everything else was written.
-    let mut output_errors: Vec<String> = Vec::new();
+    let mut out = ValidateOutputs::default();
     let png_plan = match a.png.as_deref().map(|p| PngPlan::new(p, files.len())) {
         Some(Err(e)) => {
-            output_errors.push(e);
+            out.errors.push(e);
             None
         }
         Some(Ok(plan)) => Some(plan),
         None => None,
     };
     let pb = progress(analysed.len(), a.json.is_some(), "validate");
-    let mut figures: Vec<PathBuf> = Vec::new();
     let mut outcomes: Vec<Outcome<gpsym::landscape::ValidateReport>> = Vec::new();
     for o in analysed {
         let an = match o.result {
@@ -587,7 +606,7 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
                 continue;
             }
         };
-        let v = match validate_object_on(&an, loss, &opts, &set) {
+        let (v, rejected) = match validate_chosen(&an, chosen, &opts, &set) {
             Ok(v) => v,
             Err(e) if a.fail_fast => {
                 return Err(e).context(format!("validating {}", an.report.source))
@@ -600,26 +619,17 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
                 continue;
             }
         };
-        let name = object_name(&an.report.source);
-        let curves = if png_plan.is_some() || a.viz.wanted() {
-            gpsym::validate::sweeps(&an, 720, opts.model_points)
+        let rejected = if a.show_rejected {
+            rejected
         } else {
             Vec::new()
         };
-        #[cfg(feature = "rerun")]
-        for r in &mut viz {
-            r.log(&gpsym::viz::VizInput::from_analysed(&name, &an).with_validation(&v, &curves))?;
-        }
-        if let Some(plan) = &png_plan {
-            match write_figures(plan, &name, &an, &v, &curves) {
-                Ok(()) => {
-                    let (main, sweep) = plan.paths(&name);
-                    figures.push(main);
-                    figures.push(sweep);
-                }
-                Err(e) => output_errors.push(e.to_string()),
-            }
-        }
+        let shown = Shown {
+            an: &an,
+            v: &v,
+            rejected: &rejected,
+        };
+        show_validation(&shown, png_plan.as_ref(), &mut viz, &a.viz, &opts, &mut out)?;
         outcomes.push(Outcome {
             path: o.path,
             result: Ok(v.report),
@@ -628,6 +638,159 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
     }
     pb.finish_and_clear();
     finish_viz(viz)?;
+    finish_validate(&a, outcomes, out, files.len(), json_stdout)
+}
+
+/// `gpsym validate --jsonl`: one report line per mesh, as each finishes.
+fn validate_jsonl(
+    a: &ValidateArgs,
+    jsonl: &Path,
+    files: &[PathBuf],
+    chosen: Chosen,
+    opts: &gpsym::validate::ValidationOptions,
+) -> Result<ExitCode> {
+    let ropts = streaming_report_options(&a.analysis)?;
+    let sink = JsonlSink::open(jsonl, a.batch.resume)?;
+    let set = gpsym::validate::SampleSet::new(opts.samples, opts.neighbours);
+    let (summary, bad) = stream_jsonl(
+        files,
+        &sink,
+        |f| {
+            let an = gpsym::report::analyze_file(f, &ropts)?;
+            Ok(validate_chosen(&an, chosen, opts, &set)?.0.report)
+        },
+        |r: &gpsym::landscape::ValidateReport| {
+            let known = a
+                .known_incorrect
+                .iter()
+                .any(|k| r.source.ends_with(k.as_str()));
+            r.incorrect_minima > 0 && !known
+        },
+    )?;
+    let new_bad = bad.iter().filter(|b| **b).count();
+    if new_bad > 0 {
+        eprintln!(
+            "{new_bad} object(s) have incorrect minima (see {})",
+            jsonl.display()
+        );
+    }
+    Ok(stream_exit(&summary, jsonl, new_bad == 0))
+}
+
+/// One object's results as `gpsym validate` shows them: the analysis, the validation of the
+/// chosen loss, and the rejected constructions' validations (with --show-rejected).
+struct Shown<'a> {
+    an: &'a Analysed,
+    v: &'a gpsym::validate::Validation,
+    rejected: &'a [gpsym::validate::Validation],
+}
+
+/// What the outputs of `gpsym validate` wrote and which of them failed.
+#[derive(Default)]
+struct ValidateOutputs {
+    figures: Vec<PathBuf>,
+    errors: Vec<String>,
+}
+
+#[cfg(feature = "rerun")]
+type Viz = Vec<gpsym::viz::Recorder>;
+#[cfg(not(feature = "rerun"))]
+type Viz = ();
+
+/// The validation of `chosen` on one object and, for the certified loss, the validations of
+/// the constructions rejected before it (validated once, by the certificate).
+fn validate_chosen(
+    an: &Analysed,
+    chosen: Chosen,
+    opts: &gpsym::validate::ValidationOptions,
+    set: &gpsym::validate::SampleSet,
+) -> gpsym::Result<(
+    gpsym::validate::Validation,
+    Vec<gpsym::validate::Validation>,
+)> {
+    match chosen {
+        Chosen::Loss(loss) => Ok((
+            gpsym::validate::validate_object_on(an, loss, opts, set)?,
+            Vec::new(),
+        )),
+        Chosen::Certified(style) => {
+            let c = gpsym::validate::certify_validated(an, style, opts, set)?;
+            Ok((c.validation, c.rejected))
+        }
+    }
+}
+
+/// Logs one validated object to the rerun recordings and writes its figures (the rejected
+/// constructions' beside them); a figure that fails is an output error, reported at the end.
+fn show_validation(
+    s: &Shown,
+    png_plan: Option<&PngPlan>,
+    viz: &mut Viz,
+    viz_args: &VizArgs,
+    opts: &gpsym::validate::ValidationOptions,
+    out: &mut ValidateOutputs,
+) -> Result<()> {
+    let name = object_name(&s.an.report.source);
+    let curves = if png_plan.is_some() || viz_args.wanted() {
+        gpsym::validate::sweeps(s.an, 720, opts.model_points)
+    } else {
+        Vec::new()
+    };
+    #[cfg(feature = "rerun")]
+    {
+        // The rejected landscapes without sweeps: the object's sweeps already show A(M)GPD.
+        let rejected: Vec<gpsym::viz::VizValidation> = s
+            .rejected
+            .iter()
+            .map(|r| gpsym::viz::VizValidation::of(r, &[]))
+            .collect();
+        for r in viz.iter_mut() {
+            r.log(
+                &gpsym::viz::VizInput::from_analysed(&name, s.an)
+                    .with_validation(s.v, &curves)
+                    .with_rejected(&rejected),
+            )?;
+        }
+    }
+    #[cfg(not(feature = "rerun"))]
+    let _ = viz;
+    let Some(plan) = png_plan else {
+        return Ok(());
+    };
+    match write_figures(plan, &name, s.an, s.v, &curves) {
+        Ok(()) => {
+            let (main, sweep) = plan.paths(&name);
+            out.figures.push(main);
+            out.figures.push(sweep);
+        }
+        Err(e) => out.errors.push(e.to_string()),
+    }
+    for r in s.rejected {
+        let path = plan.rejected_path(&name, &r.report.metric);
+        let written = gpsym::plot::plot_validation_report(
+            &path,
+            &s.an.report.gp,
+            &r.landscape,
+            &r.report,
+            &s.an.symmetry.set,
+        );
+        match written {
+            Ok(()) => out.figures.push(path),
+            Err(e) => out.errors.push(e.to_string()),
+        }
+    }
+    Ok(())
+}
+
+/// The end of `gpsym validate`: the JSON reports, the table, the figures written, the
+/// certificates, and the exit code (from the validated, or certified, loss).
+fn finish_validate(
+    a: &ValidateArgs,
+    outcomes: Vec<Outcome<gpsym::landscape::ValidateReport>>,
+    mut out: ValidateOutputs,
+    n_files: usize,
+    json_stdout: bool,
+) -> Result<ExitCode> {
     if let Some(j) = &a.json {
         let entries: Vec<Entry<'_, gpsym::landscape::ValidateReport>> = outcomes
             .iter()
@@ -637,26 +800,66 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
             })
             .collect();
         if let Err(e) = write_json(j, &entries) {
-            output_errors.push(format!("{e:#}"));
+            out.errors.push(format!("{e:#}"));
         }
     }
     if !json_stdout {
         print_validation_table(&outcomes)?;
-        for f in &figures {
+        print_certificates(&outcomes)?;
+        for f in &out.figures {
             outln!("wrote {}", f.display());
         }
     }
     let (reports, failed) = split_outcomes(outcomes);
     let verdict = validation_verdict(&reports, &a.known_incorrect, json_stdout)?;
-    for e in &output_errors {
+    for e in &out.errors {
         note(&format!("error: {e}"));
     }
-    let failures = report_failures(&failed, files.len());
-    Ok(if !output_errors.is_empty() {
+    let failures = report_failures(&failed, n_files);
+    Ok(if !out.errors.is_empty() {
         ExitCode::from(2)
     } else {
         failures.unwrap_or(verdict)
     })
+}
+
+/// With --metric certified: per object, the construction certified and those rejected.
+fn print_certificates(outcomes: &[Outcome<gpsym::landscape::ValidateReport>]) -> Result<()> {
+    for o in outcomes {
+        let Some(c) = o.result.as_ref().ok().and_then(|r| r.certificate.as_ref()) else {
+            continue;
+        };
+        let name = object_name(&o.path.to_string_lossy());
+        let rejected = if c.rejected.is_empty() {
+            "nothing rejected".to_string()
+        } else {
+            let each: Vec<String> = c
+                .rejected
+                .iter()
+                .map(|r| {
+                    format!(
+                        "{} on {} ({} incorrect minima, {} missed symmetries)",
+                        r.metric, r.construction, r.incorrect_minima, r.missed_symmetries
+                    )
+                })
+                .collect();
+            format!("rejected {}", each.join(", "))
+        };
+        outln!(
+            "{name}: certified {} ({}){}; {rejected}",
+            c.metric,
+            c.construction,
+            if c.valid { "" } else { ", NOT valid" }
+        );
+    }
+    Ok(())
+}
+
+fn gp_style(s: StyleArg) -> GpStyle {
+    match s {
+        StyleArg::Paper => GpStyle::Paper,
+        StyleArg::Es6d => GpStyle::Es6d,
+    }
 }
 
 /// The two PNG figures of one validated object.
@@ -764,6 +967,7 @@ fn validation_verdict(
             // Each object's own A(M)GPD may be AGPD for some and MGPD for others.
             match reports.first().map(|r| r.metric.as_str()) {
                 Some(m) if reports.iter().all(|r| r.metric == m) => m,
+                Some(_) if reports.iter().any(|r| r.certificate.is_some()) => "the certified loss",
                 Some(_) => "A(M)GPD",
                 None => "-",
             }
@@ -1112,10 +1316,7 @@ fn report_failures(failed: &[ErrorEntry], total: usize) -> Option<ExitCode> {
 /// A failed certification becomes that input's error (the batch goes on).
 fn certify_all(outcomes: &mut [Outcome<Analysed>], args: &AnalysisArgs, samples: usize) {
     use gpsym::validate::{certify, SampleSet, ValidationOptions};
-    let style = match args.gp_style {
-        StyleArg::Paper => GpStyle::Paper,
-        StyleArg::Es6d => GpStyle::Es6d,
-    };
+    let style = gp_style(args.gp_style);
     let set = SampleSet::shared(samples, 12);
     let opts = ValidationOptions::default();
     for o in outcomes.iter_mut() {

@@ -4,10 +4,10 @@
 //! Entry points: [`validate_object`] (one analysed mesh → [`Validation`]),
 //! [`validate_object_on`] with a shared [`SampleSet`] (many objects, one graph; cached per size
 //! by [`SampleSet::shared`]), [`LossKind`], [`sweeps`] (the paper's Fig. 1 curves),
-//! [`certify`] (the report's certificate: the emitted GP, else the group distance); the guards a
-//! run needs before it starts: [`check_sample_budget`] (bounds and memory) and
-//! [`check_sampling`] (is the sample set fine enough for the object's symmetries, so that a pass
-//! is not vacuous).
+//! [`certify`] (the report's certificate: the emitted GP, else the group distance) and
+//! [`certify_validated`] (with the validations behind it); the guards a run needs before it
+//! starts: [`check_sample_budget`] (bounds and memory) and [`check_sampling`] (is the sample
+//! set fine enough for the object's symmetries, so that a pass is not vacuous).
 
 use crate::gp::{GpMetric, GroupedPrimitives};
 use crate::landscape::{
@@ -228,7 +228,8 @@ pub fn gp_construction_name(style: crate::gp::GpStyle) -> &'static str {
 /// (built in `style`); if that has an incorrect minimum or misses a symmetry, validates the
 /// group distance GSD instead (only correct minima by construction). Returns the certificate
 /// of the first construction that passes, naming the ones rejected before it; when none
-/// passes, the last one tried with `valid: false`.
+/// passes, the last one tried with `valid: false`. [`certify_validated`] also returns the
+/// validations.
 ///
 /// # Examples
 ///
@@ -250,8 +251,32 @@ pub fn certify(
     opts: &ValidationOptions,
     set: &SampleSet,
 ) -> Result<crate::report::Certificate> {
+    Ok(certify_validated(analysed, style, opts, set)?.certificate)
+}
+
+/// What [`certify_validated`] found: the certificate with the validations it rests on, so that
+/// `gpsym validate --metric certified` shows them without validating again.
+#[derive(Debug, Clone)]
+pub struct Certified {
+    /// The certificate ([`certify`]).
+    pub certificate: crate::report::Certificate,
+    /// The validation of the certified construction (the last one tried); its report carries
+    /// the certificate.
+    pub validation: Validation,
+    /// The validations of the rejected constructions, in the order of
+    /// `certificate.rejected`.
+    pub rejected: Vec<Validation>,
+}
+
+/// [`certify`], keeping the validations (landscapes and reports) of every construction tried.
+pub fn certify_validated(
+    analysed: &Analysed,
+    style: crate::gp::GpStyle,
+    opts: &ValidationOptions,
+    set: &SampleSet,
+) -> Result<Certified> {
     use crate::report::{Certificate, RejectedConstruction};
-    let own = validate_object_on(analysed, LossKind::Amgpd, opts, set)?.report;
+    let own = validate_object_on(analysed, LossKind::Amgpd, opts, set)?;
     let certificate = |r: &ValidateReport, construction: &str, rejected| Certificate {
         metric: r.metric.clone(),
         construction: construction.to_string(),
@@ -263,19 +288,30 @@ pub fn certify(
         valid: r.valid,
         rejected,
     };
+    let done = |mut validation: Validation, certificate: Certificate, rejected| {
+        validation.report.certificate = Some(certificate.clone());
+        Certified {
+            certificate,
+            validation,
+            rejected,
+        }
+    };
     let first = gp_construction_name(style);
-    if own.valid {
-        return Ok(certificate(&own, first, Vec::new()));
+    if own.report.valid {
+        let c = certificate(&own.report, first, Vec::new());
+        return Ok(done(own, c, Vec::new()));
     }
+    let r = &own.report;
     let rejected = vec![RejectedConstruction {
         construction: first.to_string(),
-        metric: own.metric.clone(),
-        minima: own.minima.len(),
-        incorrect_minima: own.incorrect_minima,
-        missed_symmetries: own.missed_symmetries.len(),
+        metric: r.metric.clone(),
+        minima: r.minima.len(),
+        incorrect_minima: r.incorrect_minima,
+        missed_symmetries: r.missed_symmetries.len(),
     }];
-    let gsd = validate_object_on(analysed, LossKind::Gsd, opts, set)?.report;
-    Ok(certificate(&gsd, "group_distance", rejected))
+    let gsd = validate_object_on(analysed, LossKind::Gsd, opts, set)?;
+    let c = certificate(&gsd.report, "group_distance", rejected);
+    Ok(done(gsd, c, vec![own]))
 }
 
 /// One object of the symmetry study (docs/validation.md): its analysis and the wrong minima

@@ -120,6 +120,11 @@ pub struct ValidateReport {
     pub value_min: f64,
     /// Largest finite value of the landscape.
     pub value_max: f64,
+    /// With `gpsym validate --metric certified`: the certificate of the loss validated here
+    /// (its construction and the ones rejected before it, [`crate::validate::certify`]);
+    /// absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub certificate: Option<crate::report::Certificate>,
 }
 
 impl ValidateReport {
@@ -607,6 +612,7 @@ pub fn validate_landscape(
         value_min: vmin,
         value_max: vmax,
         minima: records,
+        certificate: None,
     })
 }
 

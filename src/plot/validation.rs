@@ -117,8 +117,17 @@ pub fn plot_validation_report(
             report.missed_symmetries.len()
         )
     };
+    // A certified loss names what it replaced, so that the figure says why it is not A(M)GPD.
+    let certified = report.certificate.as_ref().map_or(String::new(), |c| {
+        let rejected: Vec<&str> = c.rejected.iter().map(|r| r.metric.as_str()).collect();
+        if rejected.is_empty() {
+            " (certified)".to_string()
+        } else {
+            format!(" (certified; rejected {})", rejected.join(", "))
+        }
+    });
     let title = format!(
-        "{} — category {}, {}, {} samples: {}, {}",
+        "{} — category {}, {}{certified}, {} samples: {}, {}",
         report.source,
         report.category,
         metric,

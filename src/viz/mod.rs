@@ -33,6 +33,7 @@
 //! | `<o>/landscape/ball` | LineStrips3D | three great circles of radius π |
 //! | `<o>/sweeps/<label>` | Scalars + SeriesLines | distance against the rotation angle about one axis (paper Fig. 1) |
 //! | `<o>/report` | TextDocument (markdown) | source, category, metric, minima, axes |
+//! | `<o>/rejected/<metric>/{landscape,report}` | as above | a construction the certificate rejected (`validate --metric certified --show-rejected`; [`rejected_root`]) |
 //!
 //! Units and frames: `object/…` is in the mesh unit (mm for BOP models), in the object frame
 //! translated so that the rotation centre (the centroid, about which the landscape's rotations
@@ -125,6 +126,9 @@ pub struct VizInput<'a> {
     pub gp: &'a GroupedPrimitives,
     /// The landscape, its report and the sweeps; `None` logs only the object.
     pub validation: Option<VizValidation<'a>>,
+    /// Constructions the certificate rejected (`gpsym validate --metric certified
+    /// --show-rejected`), logged under [`rejected_root`]; usually empty.
+    pub rejected: &'a [VizValidation<'a>],
 }
 
 impl<'a> VizInput<'a> {
@@ -142,6 +146,7 @@ impl<'a> VizInput<'a> {
             set: Some(&analysed.symmetry.set),
             gp: &analysed.report.gp,
             validation: None,
+            rejected: &[],
         }
     }
 
@@ -159,6 +164,24 @@ impl<'a> VizInput<'a> {
             sweeps,
         });
         self
+    }
+
+    /// Adds the validations of constructions the certificate rejected, shown beside the
+    /// certified one.
+    pub fn with_rejected(mut self, rejected: &'a [VizValidation<'a>]) -> VizInput<'a> {
+        self.rejected = rejected;
+        self
+    }
+}
+
+impl<'a> VizValidation<'a> {
+    /// The landscape and report of `validation`, with `sweeps`.
+    pub fn of(validation: &'a Validation, sweeps: &'a [(String, Vec<(f64, f64)>)]) -> Self {
+        VizValidation {
+            landscape: &validation.landscape,
+            report: &validation.report,
+            sweeps,
+        }
     }
 }
 
@@ -489,10 +512,53 @@ pub fn log_object(rec: &RecordingStream, root: &str, input: &VizInput) -> Result
         &TextDocument::from_markdown(report_markdown(input)),
     )?;
 
-    let Some(val) = &input.validation else {
-        return Ok(());
-    };
+    if let Some(val) = &input.validation {
+        log_validation(rec, root, input.set, val)?;
+    }
+    // A construction the certificate rejected: its landscape beside the certified one.
+    for r in input.rejected {
+        let sub = rejected_root(root, &r.report.metric);
+        rec.log_static(
+            format!("{sub}/report").as_str(),
+            &TextDocument::from_markdown(rejected_markdown(input, r)),
+        )
+        .map_err(|e| rr_err(format!("rerun entity {sub}/report"), "log", e))?;
+        log_validation(rec, &sub, input.set, r)?;
+    }
+    Ok(())
+}
 
+/// The entity root of a rejected construction's landscape: `<root>/rejected/<metric>`
+/// (lower case, e.g. `objects/icosahedron/rejected/agpd`).
+pub fn rejected_root(root: &str, metric: &str) -> String {
+    format!("{root}/rejected/{}", entity_name(metric).to_lowercase())
+}
+
+/// The report document of a rejected construction: its validation and why it was replaced.
+fn rejected_markdown(input: &VizInput, r: &VizValidation) -> String {
+    let mut doc = report_markdown(&VizInput {
+        validation: Some(*r),
+        axes: &[],
+        rejected: &[],
+        ..*input
+    });
+    doc.push_str("\n**Rejected** by the certificate: it has incorrect minima or misses a symmetry; the certified loss replaces it.\n");
+    doc
+}
+
+/// Logs a validation under `root`: `landscape/…` and `sweeps/…` (layout in the
+/// [module docs](self)).
+fn log_validation(
+    rec: &RecordingStream,
+    root: &str,
+    set: Option<&SymmetrySet>,
+    val: &VizValidation,
+) -> Result<()> {
+    let log_static = |sub: &str, arch: &dyn rerun::AsComponents| {
+        let path = format!("{root}/{sub}");
+        rec.log_static(path.as_str(), arch)
+            .map_err(|e| rr_err(format!("rerun entity {path}"), "log", e))
+    };
     // The landscape at rotation vectors, viridis by the normalised distance.
     let land = val.landscape;
     let (lo, hi) = land.value_range();
@@ -522,8 +588,25 @@ pub fn log_object(rec: &RecordingStream, root: &str, input: &VizInput) -> Result
             .with_radii([Radius::new_ui_points(1.5)]),
     )?;
 
+    log_minima(rec, root, set, val.report)?;
+    log_sweeps(rec, root, val.sweeps)
+}
+
+/// Logs the minima of `report` under `<root>/landscape`, with the symmetry set, the missed
+/// symmetries and the ball's outline.
+fn log_minima(
+    rec: &RecordingStream,
+    root: &str,
+    set: Option<&SymmetrySet>,
+    report: &ValidateReport,
+) -> Result<()> {
+    let log_static = |sub: &str, arch: &dyn rerun::AsComponents| {
+        let path = format!("{root}/{sub}");
+        rec.log_static(path.as_str(), arch)
+            .map_err(|e| rr_err(format!("rerun entity {path}"), "log", e))
+    };
     // Minima: green correct, red incorrect.
-    let drawn = minima_points(&val.report.minima);
+    let drawn = minima_points(&report.minima);
     log_static(
         "landscape/minima",
         &Points3D::new(drawn.iter().map(|d| d.0))
@@ -535,8 +618,7 @@ pub fn log_object(rec: &RecordingStream, root: &str, input: &VizInput) -> Result
             .with_radii([Radius::new_ui_points(6.0)])
             .with_labels(drawn.iter().map(|d| d.2.as_str())),
     )?;
-    let circles: Vec<(Vec<[f32; 3]>, bool)> = val
-        .report
+    let circles: Vec<(Vec<[f32; 3]>, bool)> = report
         .minima
         .iter()
         .filter_map(|m| match (m.kind, &m.circle_axis, &m.circle_base_rad) {
@@ -557,7 +639,7 @@ pub fn log_object(rec: &RecordingStream, root: &str, input: &VizInput) -> Result
                 .with_radii([Radius::new_ui_points(3.0)]),
         )?;
     }
-    if let Some(set) = input.set.filter(|s| !s.spherical) {
+    if let Some(set) = set.filter(|s| !s.spherical) {
         let expected = crate::plot::expected_rotation_vectors(set, 72);
         log_static(
             "landscape/expected",
@@ -566,7 +648,7 @@ pub fn log_object(rec: &RecordingStream, root: &str, input: &VizInput) -> Result
                 .with_radii([Radius::new_ui_points(3.0)]),
         )?;
     }
-    let missed = &val.report.missed_symmetries;
+    let missed = &report.missed_symmetries;
     if !missed.is_empty() {
         log_static(
             "landscape/missed",
@@ -591,9 +673,23 @@ pub fn log_object(rec: &RecordingStream, root: &str, input: &VizInput) -> Result
             .with_radii([Radius::new_ui_points(0.75)]),
     )?;
 
+    Ok(())
+}
+
+/// Logs the sweeps under `<root>/sweeps`, one column per curve on [`SWEEP_TIMELINE`].
+fn log_sweeps(
+    rec: &RecordingStream,
+    root: &str,
+    sweeps: &[(String, Vec<(f64, f64)>)],
+) -> Result<()> {
+    let log_static = |sub: &str, arch: &dyn rerun::AsComponents| {
+        let path = format!("{root}/{sub}");
+        rec.log_static(path.as_str(), arch)
+            .map_err(|e| rr_err(format!("rerun entity {path}"), "log", e))
+    };
     // Sweeps, one column per curve on the angle timeline.
     let mut used = BTreeSet::new();
-    for (k, (label, series)) in val.sweeps.iter().enumerate() {
+    for (k, (label, series)) in sweeps.iter().enumerate() {
         let mut name = entity_name(label);
         if !used.insert(name.clone()) {
             // Not `_{k}`: a trailing number reads like an order ("…_order_4_2").
@@ -625,46 +721,67 @@ pub fn log_object(rec: &RecordingStream, root: &str, input: &VizInput) -> Result
     Ok(())
 }
 
-/// One object's tab: object + GP | landscape | sweeps over the report (a validated object), or
-/// the object view and the report (an analysed one).
-fn object_layout(root: &str, name: &str, validated: bool) -> ContainerLike {
+/// What the blueprint needs of one logged object.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct LoggedObject {
+    /// Its entity root (`objects/<name>`).
+    pub root: String,
+    /// The tab's name.
+    pub name: String,
+    /// Whether a landscape was logged.
+    pub validated: bool,
+    /// `(metric, entity root)` of each rejected construction logged ([`rejected_root`]).
+    pub rejected: Vec<(String, String)>,
+}
+
+/// One object's tab: object + GP | landscape (| each rejected landscape) | sweeps over the
+/// report (a validated object), or the object view and the report (an analysed one).
+fn object_layout(o: &LoggedObject) -> ContainerLike {
+    let (root, name) = (&o.root, &o.name);
     let object = Spatial3DView::new(format!("{name}: object + GP"))
         .with_origin(format!("{root}/object"))
         .into();
     let report =
         TextDocumentView::new(format!("{name}: report")).with_origin(format!("{root}/report"));
-    if !validated {
+    if !o.validated {
         return Horizontal::new([object, report.into()])
             .with_column_shares([2.0, 1.0])
             .with_name(name)
             .into();
     }
-    Horizontal::new([
+    let mut columns: Vec<ContainerLike> = vec![
         object,
         Spatial3DView::new(format!("{name}: landscape"))
             .with_origin(format!("{root}/landscape"))
             .into(),
-        Vertical::new([
-            TimeSeriesView::new(format!("{name}: sweeps"))
-                .with_origin(format!("{root}/sweeps"))
+    ];
+    let mut side: Vec<ContainerLike> = vec![
+        TimeSeriesView::new(format!("{name}: sweeps"))
+            .with_origin(format!("{root}/sweeps"))
+            .into(),
+        report.into(),
+    ];
+    for (metric, r) in &o.rejected {
+        columns.push(
+            Spatial3DView::new(format!("{name}: rejected {metric} landscape"))
+                .with_origin(format!("{r}/landscape"))
                 .into(),
-            report.into(),
-        ])
-        .with_row_shares([2.0, 1.0])
-        .into(),
-    ])
-    .with_name(name)
-    .into()
+        );
+        side.push(
+            TextDocumentView::new(format!("{name}: rejected {metric}"))
+                .with_origin(format!("{r}/report"))
+                .into(),
+        );
+    }
+    let mut shares = vec![2.0, 1.0];
+    shares.resize(side.len(), 1.0);
+    columns.push(Vertical::new(side).with_row_shares(shares).into());
+    Horizontal::new(columns).with_name(name).into()
 }
 
-/// The layout of a recording: one tab per object `(entity root, name, validated)`.
-pub fn blueprint(objects: &[(String, String, bool)]) -> Blueprint {
-    Blueprint::new(Tabs::new(
-        objects
-            .iter()
-            .map(|(root, name, validated)| object_layout(root, name, *validated)),
-    ))
-    .with_auto_views(false)
+/// The layout of a recording: one tab per object.
+pub fn blueprint(objects: &[LoggedObject]) -> Blueprint {
+    Blueprint::new(Tabs::new(objects.iter().map(object_layout))).with_auto_views(false)
 }
 
 /// Where a [`Recorder`] writes.
@@ -697,8 +814,8 @@ impl Target {
 pub struct Recorder {
     rec: RecordingStream,
     target: Target,
-    /// `(entity root, name, validated)` of every object logged, in order.
-    objects: Vec<(String, String, bool)>,
+    /// Every object logged, in order.
+    objects: Vec<LoggedObject>,
     finished: bool,
 }
 
@@ -800,7 +917,7 @@ impl Recorder {
         let base = object_root(input.name);
         let mut root = base.clone();
         let mut k = 2;
-        while self.objects.iter().any(|(r, _, _)| *r == root) {
+        while self.objects.iter().any(|o| o.root == root) {
             root = format!("{base}_{k}");
             k += 1;
         }
@@ -814,14 +931,28 @@ impl Recorder {
         let shown = root
             .trim_start_matches(OBJECTS_ROOT)
             .trim_start_matches('/');
-        self.objects
-            .push((root.clone(), shown.to_string(), input.validation.is_some()));
+        let rejected = input
+            .rejected
+            .iter()
+            .map(|r| {
+                (
+                    r.report.metric.clone(),
+                    rejected_root(&root, &r.report.metric),
+                )
+            })
+            .collect();
+        self.objects.push(LoggedObject {
+            root: root.clone(),
+            name: shown.to_string(),
+            validated: input.validation.is_some(),
+            rejected,
+        });
         Ok(root)
     }
 
     /// The entity roots logged so far, in order.
     pub fn object_roots(&self) -> Vec<&str> {
-        self.objects.iter().map(|(r, _, _)| r.as_str()).collect()
+        self.objects.iter().map(|o| o.root.as_str()).collect()
     }
 
     /// Sends the blueprint, flushes, and for a file closes it and renames it onto the target.

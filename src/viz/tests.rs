@@ -475,3 +475,40 @@ fn connect_without_viewer_fails() {
     }
     assert!(t0.elapsed() < Duration::from_secs(60));
 }
+
+#[test]
+fn rejected_constructions_are_logged_under_rejected_with_their_own_view() {
+    let f = Fixture::pyramid();
+    // The object's own validation stands in for a rejected one: only the layout is tested.
+    let rejected = [VizValidation::of(&f.validation, &[])];
+    let (logged, roots) = record(&[f.input("p").with_rejected(&rejected)]);
+    let metric = f.validation.report.metric.to_lowercase();
+    let sub = format!("objects/p/rejected/{metric}");
+    assert_eq!(rejected_root(&roots[0], &f.validation.report.metric), sub);
+    let paths = entity_paths(&logged.data);
+    for p in ["landscape/samples", "landscape/minima", "report"] {
+        assert!(
+            paths.contains(&format!("{sub}/{p}")),
+            "{sub}/{p} in {paths:?}"
+        );
+    }
+    // The certified landscape is still where it was.
+    assert!(paths.contains("objects/p/landscape/samples"));
+    let origins: BTreeSet<String> = logged
+        .blueprint
+        .iter()
+        .flat_map(|c| {
+            values::<ViewOrigin>(
+                std::slice::from_ref(c),
+                &path_of(c),
+                ViewBlueprint::descriptor_space_origin().component,
+            )
+        })
+        .map(|o| o.0.as_str().to_string())
+        .collect();
+    assert!(
+        origins.contains(&format!("/{sub}/landscape")),
+        "{origins:?}"
+    );
+    assert!(origins.contains(&format!("/{sub}/report")), "{origins:?}");
+}

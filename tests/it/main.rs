@@ -11,6 +11,8 @@ mod analyze_toys;
 mod batch_cli;
 mod cat2_gp;
 #[cfg(all(feature = "cli", feature = "plot"))]
+mod certified;
+#[cfg(all(feature = "cli", feature = "plot"))]
 mod first_hour;
 mod fuzz_parsers;
 mod hostile;
