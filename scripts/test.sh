@@ -5,9 +5,11 @@
 #   2. every unit, integration and doc test of every feature (rerun, train, wgpu; Mesa's lavapipe,
 #      a software Vulkan driver, is installed when no Vulkan driver is present), linted as it
 #      builds: clippy -D warnings on every target of every feature (see "one build" below);
-#   3. the CLI checks on the real data, with the test build's binary;
-#   4. `cargo clippy --workspace --all-targets -- -D warnings` with the default features: the
-#      fallbacks compiled only without a feature, and the Python crate.
+#   3. the examples and benches, built in the same profile to lint them;
+#   4. the CLI checks on the real data, with the test build's binary;
+#   5. the Python package: its wheel (linted), pytest with numpy and Ray;
+#   6. the default-feature binary (`cargo install --path .`), linted: the fallbacks compiled only
+#      without a feature.
 #
 # One build: `cargo clippy` is `cargo check` with clippy-driver as the wrapper of the workspace's
 # own crates, so a separate `cargo clippy --all-features` type-checks the whole dependency graph
@@ -65,12 +67,13 @@ test -s target/ci/assets.rrd || { echo "error: validate --rrd wrote no recording
 # exit 1 on any incorrect minimum).
 "$GPSYM" validate "$GPSYM_SHARED/data/tless/models" "$GPSYM_SHARED/data/ycbv/models"
 
-# The Python package (scripts/test_python.sh: a venv, the wheel, pytest with numpy, Ray and
-# torch). Its wheel is built in the dev profile of the shared target dir (deps at opt-level 3,
-# as the test build), still under clippy-driver: that lints the Python crate and the library
-# without features. The README's `pip install ./python` builds the release wheel.
-step "Python package: wheel, pytest (numpy, Ray with 2 workers, torch)"
-MATURIN_PEP517_ARGS="--profile dev" GPSYM_TEST_TORCH=1 GPSYM_BIN="$GPSYM" \
+# The Python package (scripts/test_python.sh: a venv, the wheel, pytest with numpy and Ray; the
+# torch tests with GPSYM_TEST_TORCH=1, which installs PyPI's CUDA build, 2.8 GB: docs/build.md).
+# Its wheel is built in the dev profile of the shared target dir (deps at opt-level 3, as the
+# test build), still under clippy-driver: that lints the Python crate and the library without
+# features. The README's `pip install ./python` builds the release wheel.
+step "Python package: wheel, pytest (numpy, Ray with 2 workers)"
+MATURIN_PEP517_ARGS="--profile dev" GPSYM_BIN="$GPSYM" \
     scripts/test_python.sh 2>&1 | tee target/ci/python.log
 
 # The default-feature binary (`cargo install --path .`: no rerun, no trainer) compiles its
