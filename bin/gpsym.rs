@@ -476,6 +476,13 @@ enum PngPlan {
     Dir(PathBuf),
 }
 
+/// A file name without its extension ("" for none).
+fn stem(path: &Path) -> String {
+    path.file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
 impl PngPlan {
     /// The plan for `png` and `n` objects; an existing file cannot hold several objects.
     fn new(png: &Path, n: usize) -> std::result::Result<PngPlan, String> {
@@ -501,13 +508,7 @@ impl PngPlan {
             .to_lowercase()
             .replace(|c: char| !c.is_ascii_alphanumeric(), "");
         match self {
-            PngPlan::One(png) => {
-                let stem = png
-                    .file_stem()
-                    .map(|s| s.to_string_lossy().into_owned())
-                    .unwrap_or_default();
-                png.with_file_name(format!("{stem}_rejected_{metric}.png"))
-            }
+            PngPlan::One(png) => png.with_file_name(format!("{}_rejected_{metric}.png", stem(png))),
             PngPlan::Dir(dir) => dir.join(format!("{name}_rejected_{metric}.png")),
         }
     }
@@ -515,13 +516,10 @@ impl PngPlan {
     /// The figure and sweep paths of the object `name`.
     fn paths(&self, name: &str) -> (PathBuf, PathBuf) {
         match self {
-            PngPlan::One(png) => {
-                let stem = png
-                    .file_stem()
-                    .map(|s| s.to_string_lossy().into_owned())
-                    .unwrap_or_default();
-                (png.clone(), png.with_file_name(format!("{stem}_sweep.png")))
-            }
+            PngPlan::One(png) => (
+                png.clone(),
+                png.with_file_name(format!("{}_sweep.png", stem(png))),
+            ),
             PngPlan::Dir(dir) => (
                 dir.join(format!("{name}_validation.png")),
                 dir.join(format!("{name}_sweep.png")),

@@ -23,6 +23,39 @@ fn ok(args: &[&str]) -> String {
     String::from_utf8_lossy(&out.stdout).into_owned()
 }
 
+/// `gpsym train` on obj 5 of `data` with the small network of these tests (width ×0.125, 64 px,
+/// batch 4, seed 1, no augmentation, a log line every 10 steps), then `extra`.
+fn train_small(data: &str, models: &str, loss: &str, steps: &str, out: &str, extra: &[&str]) {
+    let mut args = vec![
+        "train",
+        "--data",
+        data,
+        "--models",
+        models,
+        "--objects",
+        "5",
+        "--loss",
+        loss,
+        "--steps",
+        steps,
+        "--batch-size",
+        "4",
+        "--width-mult",
+        "0.125",
+        "--resolution",
+        "64",
+        "--seed",
+        "1",
+        "--no-augment",
+        "--log-every",
+        "10",
+        "--out",
+        out,
+    ];
+    args.extend_from_slice(extra);
+    ok(&args);
+}
+
 fn losses(run: &Path) -> Vec<(usize, f64)> {
     let text = std::fs::read_to_string(run.join("metrics.jsonl")).expect("metrics.jsonl");
     text.lines()
@@ -58,34 +91,14 @@ fn a_small_xyznet_overfits_a_handful_of_synthetic_crops_then_evaluates_and_resum
         "--out",
         data_s,
     ]);
-    ok(&[
-        "train",
-        "--data",
+    train_small(
         data_s,
-        "--models",
         models,
-        "--objects",
-        "5",
-        "--loss",
         "amgpd",
-        "--steps",
         "300",
-        "--batch-size",
-        "4",
-        "--width-mult",
-        "0.125",
-        "--resolution",
-        "64",
-        "--seed",
-        "1",
-        "--no-augment",
-        "--log-every",
-        "10",
-        "--checkpoint-every",
-        "50",
-        "--out",
         run_s,
-    ]);
+        &["--checkpoint-every", "50"],
+    );
     let l = losses(&run);
     assert_eq!(l.last().map(|x| x.0), Some(300));
     let first = l[0].1;
@@ -115,33 +128,7 @@ fn a_small_xyznet_overfits_a_handful_of_synthetic_crops_then_evaluates_and_resum
     assert_eq!(pred["prediction"]["obj_id"], 5);
 
     // Resume: 20 more steps continue the log from step 300.
-    ok(&[
-        "train",
-        "--data",
-        data_s,
-        "--models",
-        models,
-        "--objects",
-        "5",
-        "--loss",
-        "amgpd",
-        "--steps",
-        "320",
-        "--batch-size",
-        "4",
-        "--width-mult",
-        "0.125",
-        "--resolution",
-        "64",
-        "--seed",
-        "1",
-        "--no-augment",
-        "--log-every",
-        "10",
-        "--out",
-        run_s,
-        "--resume",
-    ]);
+    train_small(data_s, models, "amgpd", "320", run_s, &["--resume"]);
     let l2 = losses(&run);
     assert_eq!(&l2[..l.len()], &l[..]);
     assert_eq!(
@@ -153,32 +140,7 @@ fn a_small_xyznet_overfits_a_handful_of_synthetic_crops_then_evaluates_and_resum
     // The GSD loss end to end on the same crops: it trains and its run evaluates with GSD.
     let run_gsd = tmp.path().join("run_gsd");
     let run_gsd_s = run_gsd.to_str().unwrap();
-    ok(&[
-        "train",
-        "--data",
-        data_s,
-        "--models",
-        models,
-        "--objects",
-        "5",
-        "--loss",
-        "gsd",
-        "--steps",
-        "120",
-        "--batch-size",
-        "4",
-        "--width-mult",
-        "0.125",
-        "--resolution",
-        "64",
-        "--seed",
-        "1",
-        "--no-augment",
-        "--log-every",
-        "10",
-        "--out",
-        run_gsd_s,
-    ]);
+    train_small(data_s, models, "gsd", "120", run_gsd_s, &[]);
     let g = losses(&run_gsd);
     let (first, last) = (g[0].1, g.last().unwrap().1);
     assert!(
