@@ -5,7 +5,8 @@
 //! [`validate_object_on`] with a shared [`SampleSet`] (many objects, one graph; cached per size
 //! by [`SampleSet::shared`]), [`LossKind`], [`sweeps`] (the paper's Fig. 1 curves),
 //! [`certify`] (the report's certificate: the emitted GP, else the group distance) and
-//! [`certify_validated`] (with the validations behind it); the guards a run needs before it
+//! [`certify_validated`] (with the validations behind it), [`attach_certificate`] (into a
+//! report, as `gpsym analyze` and the Python package do); the guards a run needs before it
 //! starts: [`check_sample_budget`] (bounds and memory) and [`check_sampling`] (is the sample
 //! set fine enough for the object's symmetries, so that a pass is not vacuous).
 
