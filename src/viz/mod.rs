@@ -423,11 +423,8 @@ pub fn object_root(name: &str) -> String {
 /// Everything but the sweeps is static; the sweeps are columns on [`SWEEP_TIMELINE`]. A failed
 /// rerun call gives [`Error::Write`] naming the entity.
 pub fn log_object(rec: &RecordingStream, root: &str, input: &VizInput) -> Result<()> {
-    let log_static = |sub: &str, arch: &dyn rerun::AsComponents| {
-        let path = format!("{root}/{sub}");
-        rec.log_static(path.as_str(), arch)
-            .map_err(|e| rr_err(format!("rerun entity {path}"), "log", e))
-    };
+    let log_static =
+        |sub: &str, arch: &dyn rerun::AsComponents| log_static_under(rec, root, sub, arch);
     let mesh = input.mesh;
     let diameter = if input.diameter.is_finite() && input.diameter > 0.0 {
         input.diameter
@@ -518,14 +515,27 @@ pub fn log_object(rec: &RecordingStream, root: &str, input: &VizInput) -> Result
     // A construction the certificate rejected: its landscape beside the certified one.
     for r in input.rejected {
         let sub = rejected_root(root, &r.report.metric);
-        rec.log_static(
-            format!("{sub}/report").as_str(),
+        log_static_under(
+            rec,
+            &sub,
+            "report",
             &TextDocument::from_markdown(rejected_markdown(input, r)),
-        )
-        .map_err(|e| rr_err(format!("rerun entity {sub}/report"), "log", e))?;
+        )?;
         log_validation(rec, &sub, input.set, r)?;
     }
     Ok(())
+}
+
+/// Logs `arch` as static data at `<root>/<sub>`; an error names the entity.
+fn log_static_under(
+    rec: &RecordingStream,
+    root: &str,
+    sub: &str,
+    arch: &dyn rerun::AsComponents,
+) -> Result<()> {
+    let path = format!("{root}/{sub}");
+    rec.log_static(path.as_str(), arch)
+        .map_err(|e| rr_err(format!("rerun entity {path}"), "log", e))
 }
 
 /// The entity root of a rejected construction's landscape: `<root>/rejected/<metric>`
@@ -554,11 +564,8 @@ fn log_validation(
     set: Option<&SymmetrySet>,
     val: &VizValidation,
 ) -> Result<()> {
-    let log_static = |sub: &str, arch: &dyn rerun::AsComponents| {
-        let path = format!("{root}/{sub}");
-        rec.log_static(path.as_str(), arch)
-            .map_err(|e| rr_err(format!("rerun entity {path}"), "log", e))
-    };
+    let log_static =
+        |sub: &str, arch: &dyn rerun::AsComponents| log_static_under(rec, root, sub, arch);
     // The landscape at rotation vectors, viridis by the normalised distance.
     let land = val.landscape;
     let (lo, hi) = land.value_range();
@@ -600,11 +607,8 @@ fn log_minima(
     set: Option<&SymmetrySet>,
     report: &ValidateReport,
 ) -> Result<()> {
-    let log_static = |sub: &str, arch: &dyn rerun::AsComponents| {
-        let path = format!("{root}/{sub}");
-        rec.log_static(path.as_str(), arch)
-            .map_err(|e| rr_err(format!("rerun entity {path}"), "log", e))
-    };
+    let log_static =
+        |sub: &str, arch: &dyn rerun::AsComponents| log_static_under(rec, root, sub, arch);
     // Minima: green correct, red incorrect.
     let drawn = minima_points(&report.minima);
     log_static(
@@ -682,11 +686,8 @@ fn log_sweeps(
     root: &str,
     sweeps: &[(String, Vec<(f64, f64)>)],
 ) -> Result<()> {
-    let log_static = |sub: &str, arch: &dyn rerun::AsComponents| {
-        let path = format!("{root}/{sub}");
-        rec.log_static(path.as_str(), arch)
-            .map_err(|e| rr_err(format!("rerun entity {path}"), "log", e))
-    };
+    let log_static =
+        |sub: &str, arch: &dyn rerun::AsComponents| log_static_under(rec, root, sub, arch);
     // Sweeps, one column per curve on the angle timeline.
     let mut used = BTreeSet::new();
     for (k, (label, series)) in sweeps.iter().enumerate() {
