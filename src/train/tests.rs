@@ -108,6 +108,29 @@ fn symmetric_rotations(
     out
 }
 
+/// A random ground truth of `object`, and the loss `kind` below `tol` at that pose composed with
+/// every symmetry of `set` (discrete elements, random angles about continuous axes). Returns
+/// the ground truth and the rotation centre in metres.
+fn assert_zero_at_symmetric_poses(
+    kind: LossKind,
+    name: &str,
+    object: &ObjectModel,
+    set: &crate::symmetry::SymmetrySet,
+    to_m: f64,
+    rng: &mut impl Rng,
+    tol: f32,
+) -> (Isometry3<f64>, Point3<f64>) {
+    let centre_m = Point3::from(set.center.coords * to_m);
+    let gt = Isometry3::from_parts(Translation3::new(0.05, -0.02, 0.7), random_rotation(rng));
+    let sym = symmetric_rotations(set, rng);
+    let preds: Vec<Isometry3<f64>> = sym.iter().map(|s| compose(&gt, s, &centre_m)).collect();
+    let d = distances_of(kind, object, &gt, &preds);
+    for (s, d) in sym.iter().zip(&d) {
+        assert!(*d < tol, "{name}: {kind:?} {d} at the symmetric pose {s:?}");
+    }
+    (gt, centre_m)
+}
+
 #[test]
 fn amgpd_loss_is_zero_at_every_symmetric_pose_and_positive_elsewhere() {
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(3);
@@ -119,17 +142,15 @@ fn amgpd_loss_is_zero_at_every_symmetric_pose_and_positive_elsewhere() {
         "asymmetric.ply",
     ] {
         let (object, set, to_m) = toy(name);
-        let centre_m = Point3::from(set.center.coords * to_m);
-        let gt = Isometry3::from_parts(
-            Translation3::new(0.05, -0.02, 0.7),
-            random_rotation(&mut rng),
+        let (gt, centre_m) = assert_zero_at_symmetric_poses(
+            LossKind::Amgpd,
+            name,
+            &object,
+            &set,
+            to_m,
+            &mut rng,
+            2e-4,
         );
-        let sym = symmetric_rotations(&set, &mut rng);
-        let preds: Vec<Isometry3<f64>> = sym.iter().map(|s| compose(&gt, s, &centre_m)).collect();
-        let d = distances_of(LossKind::Amgpd, &object, &gt, &preds);
-        for (s, d) in sym.iter().zip(&d) {
-            assert!(*d < 2e-4, "{name}: A(M)GPD {d} at the symmetric pose {s:?}");
-        }
         // Rotations far from the symmetry set give a clearly positive loss.
         let mut far = Vec::new();
         while far.len() < 20 {
@@ -156,17 +177,15 @@ fn gsd_loss_is_zero_at_every_symmetric_pose_and_equals_the_library_gsd() {
     ] {
         let (object, set, to_m) = toy(name);
         let group = object.group_distance_m.clone().expect("group distance");
-        let centre_m = Point3::from(set.center.coords * to_m);
-        let gt = Isometry3::from_parts(
-            Translation3::new(0.05, -0.02, 0.7),
-            random_rotation(&mut rng),
+        let (gt, _) = assert_zero_at_symmetric_poses(
+            LossKind::Gsd,
+            name,
+            &object,
+            &set,
+            to_m,
+            &mut rng,
+            2e-3,
         );
-        let sym = symmetric_rotations(&set, &mut rng);
-        let preds: Vec<Isometry3<f64>> = sym.iter().map(|s| compose(&gt, s, &centre_m)).collect();
-        let d = distances_of(LossKind::Gsd, &object, &gt, &preds);
-        for (s, d) in sym.iter().zip(&d) {
-            assert!(*d < 2e-3, "{name}: GSD {d} at the symmetric pose {s:?}");
-        }
         // Random poses: the tensor loss is the library's GSD (normalised units, f32).
         let preds: Vec<Isometry3<f64>> = (0..20)
             .map(|_| {
