@@ -32,9 +32,13 @@ pub struct TrainArgs {
     #[arg(long, value_delimiter = ',')]
     pub objects: Vec<u32>,
     /// Loss: amgpd (each object's AGPD or MGPD), gsd (the group symmetric distance, only correct
-    /// minima for every symmetry group), adds or add.
+    /// minima for every symmetry group), certified (per object, its A(M)GPD where the landscape
+    /// certificate holds, else GSD), adds or add.
     #[arg(long, default_value = "amgpd")]
     pub loss: String,
+    /// SO(3) samples of each object's certificate (`--loss certified`).
+    #[arg(long, default_value_t = 100_000)]
+    pub certify_samples: usize,
     /// Optimiser steps.
     #[arg(long, default_value_t = 1000)]
     pub steps: usize,
@@ -206,6 +210,29 @@ mod imp {
         }
     }
 
+    /// "MGPD (paper_gp)" or "GSD (group_distance; paper_gp rejected: 3 incorrect minima)".
+    fn certified_name(o: &gpsym::train::ObjectModel, kind: LossKind) -> String {
+        let Some(c) = &o.certificate else {
+            return kind.name().to_string();
+        };
+        let rejected: Vec<String> = c
+            .rejected
+            .iter()
+            .map(|r| {
+                format!(
+                    "{} rejected: {} incorrect minima",
+                    r.construction, r.incorrect_minima
+                )
+            })
+            .collect();
+        let why = if rejected.is_empty() {
+            String::new()
+        } else {
+            format!("; {}", rejected.join(", "))
+        };
+        format!("{} ({}{why})", c.metric, c.construction)
+    }
+
     pub fn train(a: TrainArgs) -> Result<ExitCode> {
         let loss: LossKind = a.loss.parse().map_err(|e: String| anyhow!(e))?;
         let device = backend(&a.backend)?;
@@ -233,11 +260,28 @@ mod imp {
                     .with_context(|| format!("{}: no model for object {id}", a.models.display()))?;
                 wanted.insert(*id, mesh.clone());
             }
+            let certify = (loss == LossKind::Certified).then_some(a.certify_samples);
             eprintln!(
-                "analysing {} object model(s) for their grouped primitives",
-                wanted.len()
+                "analysing {} object model(s) for their grouped primitives{}",
+                wanted.len(),
+                if certify.is_some() {
+                    " and certifying their losses"
+                } else {
+                    ""
+                }
             );
-            ObjectSet::analyze(&wanted, 1000)?
+            let objects = ObjectSet::analyze(&wanted, 1000, certify)?;
+            if certify.is_some() {
+                for o in &objects.objects {
+                    let kind = o.certified_loss().unwrap_or(LossKind::Gsd);
+                    eprintln!(
+                        "object {}: certified loss {}",
+                        o.obj_id,
+                        certified_name(o, kind)
+                    );
+                }
+            }
+            objects
         };
         let r_n_m = match (a.resume, a.r_n) {
             (true, _) if run.config().exists() => run.load_config()?.r_n_m,

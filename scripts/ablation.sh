@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The paper's loss ablation at CPU scale (docs/training.md): XYZNet trained on synthetic data
-# with the A(M)GPD loss and with the ADD-S loss, same data, budget and seed, both evaluated on
-# held-out synthetic images. Two datasets: T-LESS obj 5 (2-fold) + obj 27 (4-fold), and the
+# with the A(M)GPD loss, the ADD-S loss and the certified loss ($LOSSES), same data, budget and
+# seed, each evaluated on held-out synthetic images. Two datasets: T-LESS obj 5 (2-fold) + obj 27 (4-fold), and the
 # YCB-V bowl (continuous axis). Writes OUT/{data,runs,eval}/ and OUT/table.md.
 #
 #   scripts/ablation.sh [OUT]    (default target/ablation; STEPS=… WIDTH=… RES=… BATCH=… to resize,
@@ -18,6 +18,9 @@ BATCH="${BATCH:-8}"
 # pixels × points² per crop, 128 keeps the ADD-S run's step time near the A(M)GPD run's.
 MODEL_POINTS="${MODEL_POINTS:-128}"
 SEED="${SEED:-7}"
+# The training losses compared: the paper's A(M)GPD, the ADD-S baseline, and the certified loss
+# (A(M)GPD where its certificate holds, else GSD; docs/training.md).
+LOSSES="${LOSSES:-amgpd adds certified}"
 TRAIN_IMAGES="${TRAIN_IMAGES:-150}"
 TEST_IMAGES="${TEST_IMAGES:-40}"
 # The gpsym binary to use (default: a release build with the trainer).
@@ -47,11 +50,14 @@ for entry in "${sets[@]}"; do
       touch "$run/done"
     fi
   }
-  # The two trainings are independent (one CPU core each at this size): run them side by side.
-  train_one amgpd & a=$!
-  train_one adds & b=$!
-  wait $a; wait $b
-  for loss in amgpd adds; do
+  # The trainings are independent (one CPU core each at this size): two at a time.
+  pids=()
+  for loss in $LOSSES; do
+    train_one "$loss" & pids+=($!)
+    if [ "${#pids[@]}" -ge 2 ]; then wait "${pids[0]}"; pids=("${pids[@]:1}"); fi
+  done
+  for p in "${pids[@]}"; do wait "$p"; done
+  for loss in $LOSSES; do
     gpsym eval --run "$OUT/runs/$name-$loss" --data "$OUT/data/$name-test" --json "$OUT/eval/$name-$loss.json"
   done
 done
@@ -59,16 +65,17 @@ done
 python3 - "$OUT" <<'PY'
 import json, sys, pathlib
 out = pathlib.Path(sys.argv[1])
-rows = ["| data | training loss | object | crops | ADD-S AUC | ADD(S) AUC | A(M)GPD AUC |",
-        "|---|---|---|---|---|---|---|"]
+f2 = lambda v: "–" if v is None else f"{v:.2f}"  # runs saved before the GSD have no GSD AUC
+rows = ["| data | training loss | object | crops | ADD-S AUC | ADD(S) AUC | A(M)GPD AUC | GSD AUC |",
+        "|---|---|---|---|---|---|---|---|"]
 for f in sorted((out / "eval").glob("*.json")):
     name, loss = f.stem.split("-")
     r = json.loads(f.read_text())
     rows.append(f"| {name} | {loss} | all | {r['samples']} | {r['adds_auc']:.2f} | "
-                f"{r['add_or_adds_auc']:.2f} | {r['amgpd_auc']:.2f} |")
+                f"{r['add_or_adds_auc']:.2f} | {r['amgpd_auc']:.2f} | {f2(r.get('gsd_auc'))} |")
     for o in r.get("per_object", []):
         rows.append(f"| {name} | {loss} | {o['obj_id']} | {o['samples']} | {o['adds_auc']:.2f} | "
-                    f"{o['add_or_adds_auc']:.2f} | {o['amgpd_auc']:.2f} |")
+                    f"{o['add_or_adds_auc']:.2f} | {o['amgpd_auc']:.2f} | {f2(o.get('gsd_auc'))} |")
 (out / "table.md").write_text("\n".join(rows) + "\n")
 print("\n".join(rows))
 PY

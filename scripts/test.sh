@@ -23,7 +23,10 @@ cd "$(dirname "$0")/.."
 export GPSYM_SHARED="${GPSYM_SHARED:-../shared}"
 test -d "$GPSYM_SHARED/data" || { echo "error: shared data not found at $GPSYM_SHARED (set GPSYM_SHARED; see README, 'The real data')" >&2; exit 1; }
 export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$(mktemp -d)}"
-step() { printf '\n== %s (%s)\n' "$1" "$(date -u +%H:%M:%S)"; }
+# Each step's header gives the wall-clock time and the seconds since the start, so a CI log
+# shows where the time went.
+T0=$(date +%s)
+step() { printf '\n== %s (%s, +%d s)\n' "$1" "$(date -u +%H:%M:%S)" "$(( $(date +%s) - T0 ))"; }
 
 if ! ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1; then
     step "installing Mesa's lavapipe (software Vulkan) for the wgpu test"
@@ -73,8 +76,21 @@ test -s target/ci/assets.rrd || { echo "error: validate --rrd wrote no recording
 # test build), still under clippy-driver: that lints the Python crate and the library without
 # features. The README's `pip install ./python` builds the release wheel.
 step "Python package: wheel, pytest (numpy, Ray with 2 workers)"
+# A hard limit, so that a hung interpreter fails this step with its log instead of running into
+# CI's limit of 90 min (the step takes 2-8 min; docs/build.md): at most 30 min, and never past
+# 80 min since the start. The log goes to a file, not through a pipe, which a leftover daemon
+# holding it open would keep from ending.
+py_left_s=$(( 4800 - ($(date +%s) - T0) ))
+py_limit_s="${GPSYM_PYTHON_TIMEOUT_S:-$(( py_left_s < 1800 ? (py_left_s > 300 ? py_left_s : 300) : 1800 ))}"
+py_rc=0
 MATURIN_PEP517_ARGS="--profile dev" GPSYM_BIN="$GPSYM" \
-    scripts/test_python.sh 2>&1 | tee target/ci/python.log
+    timeout -k 30 "$py_limit_s" scripts/test_python.sh > target/ci/python.log 2>&1 || py_rc=$?
+cat target/ci/python.log
+case $py_rc in
+    0) ;;
+    124|137) echo "error: the Python step ran past $py_limit_s s (GPSYM_PYTHON_TIMEOUT_S)" >&2; exit 1 ;;
+    *) echo "error: the Python step failed (exit $py_rc)" >&2; exit 1 ;;
+esac
 
 # The default-feature binary (`cargo install --path .`: no rerun, no trainer) compiles its
 # fallbacks, linted; its dependencies are those of the wheel's build plus clap and plotters.

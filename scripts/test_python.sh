@@ -14,7 +14,9 @@ VENV="${1:-${CARGO_TARGET_DIR:-target}/pyvenv}"
 PY="${PYTHON:-python3}"
 [ -x "$VENV/bin/python" ] || "$PY" -m venv "$VENV"
 PIP=("$VENV/bin/python" -m pip -q --disable-pip-version-check)
+t0=$(date +%s)
 "${PIP[@]}" install pytest numpy "ray>=2.9"
+echo "pytest, numpy, ray: $(( $(date +%s) - t0 )) s" >&2
 REQUIRE="ray"
 if [ "${GPSYM_TEST_TORCH:-0}" = 1 ]; then
     "${PIP[@]}" install torch
@@ -28,4 +30,4 @@ if [ -z "${GPSYM_BIN:-}" ] && [ ! -x "$TARGET/release/gpsym" ] && [ ! -x "$TARGE
     cargo build --bin gpsym
 fi
 export GPSYM_TEST_REQUIRE="$REQUIRE"
-exec "$VENV/bin/python" -m pytest -q python/tests "$@"
+exec "$VENV/bin/python" -m pytest -q --durations=5 python/tests "$@"

@@ -6,7 +6,7 @@ use crate::mesh::Mesh;
 use crate::symmetry::{analyze, AnalysisOptions, Category, SymmetryAnalysis};
 use crate::Result;
 use nalgebra::{Matrix3, UnitQuaternion};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Instant;
@@ -180,7 +180,7 @@ pub struct AnalyzeReport {
 }
 
 /// A construction that was validated and failed, before the one the certificate names.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RejectedConstruction {
     /// Which construction ("paper_gp", "es6d_gp").
     pub construction: String,
@@ -195,7 +195,7 @@ pub struct RejectedConstruction {
 }
 
 /// The certificate of the report: the landscape validation of the loss the report emits.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Certificate {
     /// The certified distance: "AGPD" / "MGPD" on the report's `gp`, or "GSD" (the group
     /// symmetric distance on the report's symmetry set, [`crate::metric::GroupDistance`]).

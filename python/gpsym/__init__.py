@@ -371,7 +371,9 @@ def validate(
     allow_coarse: bool = False,
 ) -> Dict[str, Any]:
     """The validation report (``gpsym validate --json``, one object) of a loss over SO(3):
-    metric "amgpd", "agpd", "gsd", "adds" or "add". A sample count too coarse for the object's
+    metric "amgpd", "agpd", "gsd", "adds" or "add", or "certified" (the loss the certificate
+    names: the object's A(M)GPD when its landscape has only correct minima, else GSD; the report
+    carries the certificate). A sample count too coarse for the object's
     symmetries raises :class:`InvalidOptionError`, as the CLI refuses it, unless
     ``allow_coarse``."""
     a = (

@@ -132,6 +132,8 @@ fn certify_into(
 #[pyclass(frozen, module = "gpsym._gpsym")]
 struct Analysis {
     inner: Arc<Analysed>,
+    /// The style its GP was built in (the certificate names it).
+    style: GpStyle,
 }
 
 #[pymethods]
@@ -160,6 +162,7 @@ impl Analysis {
             .map_err(py_err)?;
         Ok(Analysis {
             inner: Arc::new(an),
+            style: opts.gp.style,
         })
     }
 
@@ -222,6 +225,7 @@ impl Analysis {
             .map_err(py_err)?;
         Ok(Analysis {
             inner: Arc::new(an),
+            style: opts.gp.style,
         })
     }
 
@@ -298,16 +302,21 @@ impl Analysis {
         neighbours: usize,
         allow_coarse: bool,
     ) -> PyResult<String> {
-        use gpsym::validate::{check_sample_budget, check_sampling, validate_object_on, SampleSet};
+        use gpsym::validate::{
+            certify_validated, check_sample_budget, check_sampling, validate_object_on, SampleSet,
+        };
+        // "certified": the CLI's `validate --metric certified`, the loss the certificate names
+        // (validated on A(M)GPD's options, as there).
+        let certified = metric == "certified";
         let loss = match metric {
-            "amgpd" => LossKind::Amgpd,
+            "amgpd" | "certified" => LossKind::Amgpd,
             "agpd" => LossKind::Agpd,
             "gsd" => LossKind::Gsd,
             "adds" => LossKind::Adds,
             "add" => LossKind::Add,
             m => {
                 return Err(invalid(format!(
-                    "metric {m:?}: expected \"amgpd\", \"agpd\", \"gsd\", \"adds\" or \"add\""
+                    "metric {m:?}: expected \"amgpd\", \"agpd\", \"gsd\", \"certified\", \"adds\" or \"add\""
                 )))
             }
         };
@@ -318,11 +327,15 @@ impl Analysis {
             ..ValidationOptions::for_loss(loss)
         };
         let inner = Arc::clone(&self.inner);
+        let style = self.style;
         let v = py
             .detach(move || {
                 let set = SampleSet::new(opts.samples, opts.neighbours);
                 if !allow_coarse {
                     check_sampling(&inner, &opts, &set)?;
+                }
+                if certified {
+                    return Ok(certify_validated(&inner, style, &opts, &set)?.validation);
                 }
                 validate_object_on(&inner, loss, &opts, &set)
             })

@@ -109,6 +109,13 @@ def test_validate_dict_equals_cli(repo, gpsym_bin, tmp_path):
     a = gpsym.Analysis.from_file("assets/square_pyramid.ply")
     assert strip_timings(gpsym.validate(a, samples=20000, metric="adds"))["metric"] == "ADD-S"
     assert gpsym.validate(a, samples=20000, metric="gsd")["metric"] == "GSD"
+    # The certified loss, as `validate --metric certified`: the pyramid's own MGPD holds.
+    r = run_cli(gpsym_bin, "validate", "assets/square_pyramid.ply", "--samples", "20000", "--metric", "certified", "--json", out)
+    assert r.returncode == 0, r.stderr
+    (cli,) = json.loads(out.read_text())
+    mine = gpsym.validate(a, samples=20000, metric="certified")
+    assert strip_timings(mine) == strip_timings(cli)
+    assert mine["certificate"]["metric"] == "MGPD" and mine["certificate"]["valid"], mine["certificate"]
 
 
 def test_validate_refuses_a_coarse_sample_set_like_the_cli(gpsym_bin):

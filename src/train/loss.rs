@@ -28,6 +28,32 @@ pub enum LossKind {
     /// GSD: the RMS displacement of the bounding sphere, minimised over the symmetry group
     /// (only correct minima by construction; [`crate::metric::GroupDistance`]).
     Gsd,
+    /// Per object, the distance its certificate names
+    /// ([`ObjectModel::certified_loss`](crate::train::ObjectModel::certified_loss)): its own
+    /// A(M)GPD where that landscape has only correct minima, else GSD.
+    Certified,
+}
+
+impl LossKind {
+    /// The name `--loss` takes (and `config.json` stores).
+    pub fn name(self) -> &'static str {
+        match self {
+            LossKind::Amgpd => "amgpd",
+            LossKind::Adds => "adds",
+            LossKind::Add => "add",
+            LossKind::Gsd => "gsd",
+            LossKind::Certified => "certified",
+        }
+    }
+
+    /// The distance used on an object with these targets: [`LossKind::Certified`] resolves to
+    /// the object's certified distance (GSD when it has none), the others to themselves.
+    pub fn for_targets(self, targets: &LossTargets) -> LossKind {
+        match self {
+            LossKind::Certified => targets.certified_loss.unwrap_or(LossKind::Gsd),
+            kind => kind,
+        }
+    }
 }
 
 impl std::str::FromStr for LossKind {
@@ -38,8 +64,9 @@ impl std::str::FromStr for LossKind {
             "adds" | "add-s" | "adi" => Ok(LossKind::Adds),
             "add" => Ok(LossKind::Add),
             "gsd" => Ok(LossKind::Gsd),
+            "certified" => Ok(LossKind::Certified),
             other => Err(format!(
-                "unknown loss `{other}` (expected amgpd, gsd, adds or add)"
+                "unknown loss `{other}` (expected amgpd, gsd, certified, adds or add)"
             )),
         }
     }
@@ -58,6 +85,8 @@ pub struct LossTargets {
     pub model_points: Tensor<2>,
     /// The symmetry group for GSD (`None`: GSD falls back to A(M)GPD).
     pub group: Option<GroupTargets>,
+    /// The distance [`LossKind::Certified`] uses on this object (`None`: not certified).
+    pub certified_loss: Option<LossKind>,
 }
 
 /// An object's symmetry group for the GSD loss, in normalised units.
@@ -125,12 +154,19 @@ impl LossTargets {
             gp_metric,
             model_points: Tensor::from_data(TensorData::new(pts, [m, 3]), device),
             group: None,
+            certified_loss: None,
         }
     }
 
     /// The same targets with the symmetry group GSD needs.
     pub fn with_group(mut self, group: Option<GroupTargets>) -> LossTargets {
         self.group = group;
+        self
+    }
+
+    /// The same targets with the distance the object's certificate names.
+    pub fn with_certified_loss(mut self, loss: Option<LossKind>) -> LossTargets {
+        self.certified_loss = loss;
         self
     }
 }
@@ -215,6 +251,7 @@ pub fn pose_distance(
     r_gt: Tensor<3>,
     t_gt: Tensor<2>,
 ) -> Tensor<2> {
+    let kind = kind.for_targets(targets);
     if kind == LossKind::Gsd {
         if let Some(group) = &targets.group {
             return gsd_distance(group, prediction, r_gt, t_gt);
@@ -227,7 +264,8 @@ pub fn pose_distance(
     let t_gt = t_gt.unsqueeze_dim::<3>(1);
     match kind {
         // GSD without a group (targets made without one): the object's A(M)GPD.
-        LossKind::Amgpd | LossKind::Gsd => {
+        // (Certified has been resolved above.)
+        LossKind::Amgpd | LossKind::Gsd | LossKind::Certified => {
             let pred = pose_points(&targets.gp_points, r_pred, t_pred);
             let gt = pose_points(&targets.gp_points, r_gt, t_gt);
             let mut per_group = Vec::with_capacity(targets.gp_groups.len());

@@ -12,7 +12,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
 use crate::gp::{GpMetric, GroupedPrimitives};
-use crate::report::{analyze_file, Analysed, ReportOptions};
+use crate::report::{analyze_file, Analysed, Certificate, ReportOptions};
+use crate::train::LossKind;
 
 /// One object's loss and evaluation geometry in metres, model frame.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -32,12 +33,27 @@ pub struct ObjectModel {
     /// The group symmetric distance in metres (the GSD loss); absent in runs made before it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub group_distance_m: Option<crate::metric::GroupDistance>,
+    /// The landscape certificate of the object's loss (`--loss certified`): which distance has
+    /// only correct minima on this object, its A(M)GPD or the GSD. Absent when not certified.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub certificate: Option<Certificate>,
 }
 
 impl ObjectModel {
-    /// Analyses one mesh and samples `n_points` surface points (seeded, deterministic).
-    pub fn analyze(obj_id: u32, mesh_path: &Path, n_points: usize) -> Result<ObjectModel> {
-        let analysed = analyze_file(mesh_path, &ReportOptions::default())?;
+    /// Analyses one mesh and samples `n_points` surface points (seeded, deterministic). With
+    /// `certify_samples`, the GP's loss is certified over that many SO(3) samples
+    /// ([`crate::validate::attach_certificate`]), as `gpsym analyze` does.
+    pub fn analyze(
+        obj_id: u32,
+        mesh_path: &Path,
+        n_points: usize,
+        certify_samples: Option<usize>,
+    ) -> Result<ObjectModel> {
+        let opts = ReportOptions::default();
+        let mut analysed = analyze_file(mesh_path, &opts)?;
+        if let Some(samples) = certify_samples {
+            crate::validate::attach_certificate(&mut analysed, opts.gp.style, samples)?;
+        }
         Ok(ObjectModel::from_analysed(obj_id, &analysed, n_points))
     }
 
@@ -72,7 +88,21 @@ impl ObjectModel {
                 crate::metric::GroupDistance::of_mesh(&analysed.mesh, &analysed.symmetry.set)
                     .scaled(to_m),
             ),
+            certificate: analysed.report.certificate.clone(),
         }
+    }
+
+    /// The distance `--loss certified` trains this object with: its A(M)GPD when the
+    /// certificate holds for it, else GSD (correct minima by construction). `None` without a
+    /// certificate.
+    pub fn certified_loss(&self) -> Option<LossKind> {
+        self.certificate.as_ref().map(|c| {
+            if c.valid && c.metric != "GSD" {
+                LossKind::Amgpd
+            } else {
+                LossKind::Gsd
+            }
+        })
     }
 
     /// Symmetric objects (any category but 0) are evaluated with ADD-S in ADD(S).
@@ -128,13 +158,18 @@ pub struct ObjectSet {
 }
 
 impl ObjectSet {
-    /// Analyses every `(obj_id, mesh)` pair (in parallel) into a sorted set.
-    pub fn analyze(meshes: &BTreeMap<u32, PathBuf>, n_points: usize) -> Result<ObjectSet> {
+    /// Analyses (and with `certify_samples`, certifies: [`ObjectModel::analyze`]) every
+    /// `(obj_id, mesh)` pair in parallel into a sorted set.
+    pub fn analyze(
+        meshes: &BTreeMap<u32, PathBuf>,
+        n_points: usize,
+        certify_samples: Option<usize>,
+    ) -> Result<ObjectSet> {
         use rayon::prelude::*;
         let list: Vec<(u32, PathBuf)> = meshes.iter().map(|(k, v)| (*k, v.clone())).collect();
         let objects = list
             .par_iter()
-            .map(|(id, path)| ObjectModel::analyze(*id, path, n_points))
+            .map(|(id, path)| ObjectModel::analyze(*id, path, n_points, certify_samples))
             .collect::<Result<Vec<_>>>()?;
         Ok(ObjectSet { objects })
     }

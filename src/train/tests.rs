@@ -53,7 +53,8 @@ fn distances_of(
             .group_distance_m
             .as_ref()
             .map(|g| GroupTargets::from_distance(&g.scaled(1.0 / R_N_M), &device)),
-    );
+    )
+    .with_certified_loss(object.certified_loss());
     let s = preds.len();
     let mut q = Vec::new();
     let mut t = Vec::new();
@@ -205,6 +206,46 @@ fn gsd_loss_is_zero_at_every_symmetric_pose_and_equals_the_library_gsd() {
                 "{name}: tensor GSD {d} vs library {expect}"
             );
         }
+    }
+}
+
+/// `--loss certified` trains each object with the distance its certificate names: the square
+/// pyramid with its own MGPD (certified), the icosahedron with GSD (its paper-style AGPD has
+/// wrong minima, issue 10), and an object without a certificate with GSD.
+#[test]
+fn certified_loss_is_the_objects_certified_amgpd_or_gsd() {
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(3);
+    let opts = ReportOptions::default();
+    let pyramid = analyze_file(&asset("square_pyramid.ply"), &opts).expect("pyramid");
+    let ico = crate::mesh::families::icosahedron(45.0);
+    let ico = crate::report::analyze_mesh(ico, &opts, 0.0).expect("icosahedron");
+    for (mut analysed, expected) in [(pyramid, LossKind::Amgpd), (ico, LossKind::Gsd)] {
+        let name = analysed.mesh.source.display().to_string();
+        let plain = ObjectModel::from_analysed(1, &analysed, 256);
+        assert_eq!(plain.certified_loss(), None, "{name}");
+        crate::validate::attach_certificate(&mut analysed, opts.gp.style, 30_000)
+            .expect("certificate");
+        let object = ObjectModel::from_analysed(1, &analysed, 256);
+        assert_eq!(object.certified_loss(), Some(expected), "{name}");
+        let gt = Isometry3::from_parts(
+            Translation3::new(0.01, -0.02, 0.7),
+            random_rotation(&mut rng),
+        );
+        let preds: Vec<Isometry3<f64>> = (0..8)
+            .map(|_| Isometry3::from_parts(gt.translation, random_rotation(&mut rng)))
+            .collect();
+        let certified = distances_of(LossKind::Certified, &object, &gt, &preds);
+        assert_eq!(
+            certified,
+            distances_of(expected, &object, &gt, &preds),
+            "{name}"
+        );
+        let uncertified = distances_of(LossKind::Certified, &plain, &gt, &preds);
+        assert_eq!(
+            uncertified,
+            distances_of(LossKind::Gsd, &plain, &gt, &preds),
+            "{name}"
+        );
     }
 }
 

@@ -217,8 +217,36 @@ pub(crate) fn loss_targets(
                     super::loss::GroupTargets::from_distance(&g.scaled(1.0 / r_n_m), device)
                 }),
             )
+            .with_certified_loss(o.certified_loss())
         })
         .collect()
+}
+
+/// GSD needs each object's symmetry group, and the certified loss each object's certificate;
+/// objects saved without them (older runs, or a run of another loss resumed as certified) are
+/// an error: a silent fallback would train another loss than the one asked for.
+fn check_loss_inputs(loss: LossKind, objects: &ObjectSet) -> Result<()> {
+    let lacking = |missing: &dyn Fn(&super::ObjectModel) -> bool, what: &str| match objects
+        .objects
+        .iter()
+        .find(|o| missing(o))
+    {
+        Some(o) => Err(Error::Training(format!(
+            "loss {}: object {} was stored without its {what}; start a new run",
+            loss.name(),
+            o.obj_id
+        ))),
+        None => Ok(()),
+    };
+    let no_group = |o: &super::ObjectModel| o.group_distance_m.is_none();
+    match loss {
+        LossKind::Gsd => lacking(&no_group, "symmetry group (a run made before the GSD loss)"),
+        LossKind::Certified => {
+            lacking(&|o| o.certificate.is_none(), "loss certificate")?;
+            lacking(&no_group, "symmetry group")
+        }
+        _ => Ok(()),
+    }
 }
 
 /// Loss and mean distance of one batch (mixed objects are split by class).
@@ -360,19 +388,7 @@ pub fn train(
     let parameters = super::learnable_parameters(&net);
     // GSD needs each object's symmetry group; objects saved before it existed have none, and a
     // silent fallback to A(M)GPD would train another loss than the one asked for.
-    if config.loss == LossKind::Gsd {
-        if let Some(o) = objects
-            .objects
-            .iter()
-            .find(|o| o.group_distance_m.is_none())
-        {
-            return Err(Error::Training(format!(
-                "loss gsd: object {} was stored without its symmetry group (a run made before \
-                 the GSD loss); start a new run",
-                o.obj_id
-            )));
-        }
-    }
+    check_loss_inputs(config.loss, objects)?;
     let targets = loss_targets(objects, r_n_m, config.model_points, &ad);
     let class_of = |id: u32| objects.class_of(id).unwrap_or(0);
 

@@ -23,9 +23,17 @@ fn ok(args: &[&str]) -> String {
     String::from_utf8_lossy(&out.stdout).into_owned()
 }
 
-/// `gpsym train` on obj 5 of `data` with the small network of these tests (width ×0.125, 64 px,
-/// batch 4, seed 1, no augmentation, a log line every 10 steps), then `extra`.
-fn train_small(data: &str, models: &str, loss: &str, steps: &str, out: &str, extra: &[&str]) {
+/// The arguments of `gpsym train` on obj 5 of `data` with the small network of these tests
+/// (width ×0.125, 64 px, batch 4, seed 1, no augmentation, a log line every 10 steps), then
+/// `extra`.
+fn small_args<'a>(
+    data: &'a str,
+    models: &'a str,
+    loss: &'a str,
+    steps: &'a str,
+    out: &'a str,
+    extra: &[&'a str],
+) -> Vec<&'a str> {
     let mut args = vec![
         "train",
         "--data",
@@ -53,7 +61,12 @@ fn train_small(data: &str, models: &str, loss: &str, steps: &str, out: &str, ext
         out,
     ];
     args.extend_from_slice(extra);
-    ok(&args);
+    args
+}
+
+/// `gpsym train` with [`small_args`], which must succeed.
+fn train_small(data: &str, models: &str, loss: &str, steps: &str, out: &str, extra: &[&str]) {
+    ok(&small_args(data, models, loss, steps, out, extra));
 }
 
 fn losses(run: &Path) -> Vec<(usize, f64)> {
@@ -153,6 +166,42 @@ fn a_small_xyznet_overfits_a_handful_of_synthetic_crops_then_evaluates_and_resum
     .expect("eval JSON");
     let gsd_auc = report["gsd_auc"].as_f64().unwrap_or(-1.0);
     assert!((0.0..=100.0).contains(&gsd_auc), "gsd_auc = {gsd_auc}");
+
+    // The certified loss: each object is certified as it is analysed, the certificate is kept
+    // with the run (obj 5: its own MGPD has only correct minima), and it trains end to end.
+    let run_cert = tmp.path().join("run_certified");
+    let run_cert_s = run_cert.to_str().unwrap();
+    train_small(
+        data_s,
+        models,
+        "certified",
+        "20",
+        run_cert_s,
+        &["--certify-samples", "20000"],
+    );
+    let objects: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(run_cert.join("objects.json")).expect("objects.json"),
+    )
+    .expect("objects JSON");
+    let certificate = &objects["objects"][0]["certificate"];
+    assert_eq!(certificate["metric"], "MGPD", "{certificate}");
+    assert_eq!(certificate["valid"], true, "{certificate}");
+    assert_eq!(certificate["samples"], 20000, "{certificate}");
+    assert_eq!(losses(&run_cert).last().map(|x| x.0), Some(20));
+    // A run made without certificates cannot be resumed as certified.
+    let out = gpsym(&small_args(
+        data_s,
+        models,
+        "certified",
+        "330",
+        run_s,
+        &["--resume"],
+    ));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("without its loss certificate"),
+        "{err}"
+    );
 }
 
 #[test]
