@@ -209,44 +209,64 @@ fn gsd_loss_is_zero_at_every_symmetric_pose_and_equals_the_library_gsd() {
     }
 }
 
-/// `--loss certified` trains each object with the distance its certificate names: the square
-/// pyramid with its own MGPD (certified), the icosahedron with GSD (its paper-style AGPD has
-/// wrong minima, issue 10), and an object without a certificate with GSD.
+/// `--loss certified` trains each object with the distance its certificate names: its own
+/// A(M)GPD when that certificate holds, GSD when the certificate fell back to it (the
+/// icosahedron, issue 10; tests/it/symmetry_study.rs certifies it), when it does not hold, and
+/// when the object has none. (`tests/it/train.rs` certifies a real object from the CLI.)
 #[test]
 fn certified_loss_is_the_objects_certified_amgpd_or_gsd() {
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(3);
-    let opts = ReportOptions::default();
-    let pyramid = analyze_file(&asset("square_pyramid.ply"), &opts).expect("pyramid");
-    let ico = crate::mesh::families::icosahedron(45.0);
-    let ico = crate::report::analyze_mesh(ico, &opts, 0.0).expect("icosahedron");
-    for (mut analysed, expected) in [(pyramid, LossKind::Amgpd), (ico, LossKind::Gsd)] {
-        let name = analysed.mesh.source.display().to_string();
-        let plain = ObjectModel::from_analysed(1, &analysed, 256);
-        assert_eq!(plain.certified_loss(), None, "{name}");
-        crate::validate::attach_certificate(&mut analysed, opts.gp.style, 30_000)
-            .expect("certificate");
-        let object = ObjectModel::from_analysed(1, &analysed, 256);
-        assert_eq!(object.certified_loss(), Some(expected), "{name}");
-        let gt = Isometry3::from_parts(
-            Translation3::new(0.01, -0.02, 0.7),
-            random_rotation(&mut rng),
-        );
-        let preds: Vec<Isometry3<f64>> = (0..8)
-            .map(|_| Isometry3::from_parts(gt.translation, random_rotation(&mut rng)))
-            .collect();
+    let (plain, _, _) = toy("square_pyramid.ply");
+    let certificate = |metric: &str, valid: bool| crate::report::Certificate {
+        metric: metric.into(),
+        construction: "paper_gp".into(),
+        samples: 100_000,
+        covering_radius_deg: 1.0,
+        minima: 4,
+        incorrect_minima: usize::from(!valid),
+        missed_symmetries: 0,
+        valid,
+        rejected: Vec::new(),
+    };
+    let cases = [
+        (None, None, LossKind::Gsd),
+        (
+            Some(certificate("MGPD", true)),
+            Some(LossKind::Amgpd),
+            LossKind::Amgpd,
+        ),
+        (
+            Some(certificate("GSD", true)),
+            Some(LossKind::Gsd),
+            LossKind::Gsd,
+        ),
+        (
+            Some(certificate("MGPD", false)),
+            Some(LossKind::Gsd),
+            LossKind::Gsd,
+        ),
+    ];
+    let gt = Isometry3::from_parts(
+        Translation3::new(0.01, -0.02, 0.7),
+        random_rotation(&mut rng),
+    );
+    let preds: Vec<Isometry3<f64>> = (0..8)
+        .map(|_| Isometry3::from_parts(gt.translation, random_rotation(&mut rng)))
+        .collect();
+    for (c, chosen, used) in cases {
+        let object = ObjectModel {
+            certificate: c.clone(),
+            ..plain.clone()
+        };
+        assert_eq!(object.certified_loss(), chosen, "{c:?}");
         let certified = distances_of(LossKind::Certified, &object, &gt, &preds);
-        assert_eq!(
-            certified,
-            distances_of(expected, &object, &gt, &preds),
-            "{name}"
-        );
-        let uncertified = distances_of(LossKind::Certified, &plain, &gt, &preds);
-        assert_eq!(
-            uncertified,
-            distances_of(LossKind::Gsd, &plain, &gt, &preds),
-            "{name}"
-        );
+        assert_eq!(certified, distances_of(used, &object, &gt, &preds), "{c:?}");
     }
+    // The pyramid's MGPD and its GSD differ off the symmetric poses: the choice matters.
+    assert_ne!(
+        distances_of(LossKind::Amgpd, &plain, &gt, &preds),
+        distances_of(LossKind::Gsd, &plain, &gt, &preds)
+    );
 }
 
 #[test]
