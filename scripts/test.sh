@@ -39,6 +39,9 @@ fi
 step "cargo fmt --check"
 cargo fmt --all --check
 
+# A clean run gains nothing from incremental compilation of gpsym's crates (set it to 1 to keep
+# it for repeated local runs).
+export CARGO_INCREMENTAL="${CARGO_INCREMENTAL:-0}"
 # The lints of `cargo clippy -- -D warnings`, on what the test build compiles (see above).
 export RUSTC_WORKSPACE_WRAPPER=clippy-driver
 export CLIPPY_ARGS="-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__"

@@ -15,6 +15,7 @@ PY="${PYTHON:-python3}"
 [ -x "$VENV/bin/python" ] || "$PY" -m venv "$VENV"
 PIP=("$VENV/bin/python" -m pip -q --disable-pip-version-check)
 t0=$(date +%s)
+echo "installing pytest, numpy, ray into $VENV ($("$VENV/bin/python" --version))" >&2
 "${PIP[@]}" install pytest numpy "ray>=2.9"
 echo "pytest, numpy, ray: $(( $(date +%s) - t0 )) s" >&2
 REQUIRE="ray"
@@ -23,6 +24,7 @@ if [ "${GPSYM_TEST_TORCH:-0}" = 1 ]; then
     REQUIRE="ray,torch"
 fi
 t0=$(date +%s)
+echo "building and installing the wheel (pip install ./python)" >&2
 "${PIP[@]}" install --force-reinstall --no-deps ./python
 echo "wheel build + install: $(( $(date +%s) - t0 )) s" >&2
 TARGET="${CARGO_TARGET_DIR:-target}"
