@@ -41,6 +41,48 @@ pub struct ObjectInfo {
     pub symmetries_continuous: Option<Vec<BopContinuous>>,
 }
 
+impl ObjectInfo {
+    /// The annotation of the object moved by `pose` (model frame → new frame, lengths in mm):
+    /// every discrete symmetry S becomes P S P⁻¹, every continuous axis is moved with the
+    /// object. The bounding box and diameter are kept (they are not symmetries).
+    pub fn transformed(&self, pose: &nalgebra::Isometry3<f64>) -> ObjectInfo {
+        let p = pose.to_homogeneous();
+        let p_inv = pose.inverse().to_homogeneous();
+        let discrete = self.symmetries_discrete.as_ref().map(|list| {
+            list.iter()
+                .map(|m| {
+                    if m.len() != 16 {
+                        return m.clone();
+                    }
+                    let s = nalgebra::Matrix4::from_row_slice(m);
+                    let moved = p * s * p_inv;
+                    (0..4)
+                        .flat_map(|i| (0..4).map(move |j| (i, j)))
+                        .map(|(i, j)| moved[(i, j)])
+                        .collect()
+                })
+                .collect()
+        });
+        let continuous = self.symmetries_continuous.as_ref().map(|list| {
+            list.iter()
+                .map(|c| {
+                    let axis = pose.rotation * Vector3::from(c.axis);
+                    let offset = pose * nalgebra::Point3::from(c.offset);
+                    BopContinuous {
+                        axis: axis.into(),
+                        offset: offset.coords.into(),
+                    }
+                })
+                .collect()
+        });
+        ObjectInfo {
+            symmetries_discrete: discrete,
+            symmetries_continuous: continuous,
+            ..self.clone()
+        }
+    }
+}
+
 /// A BOP `models_info.json`: object id (as a string) → info, sorted by numeric id.
 #[derive(Debug, Clone, Default)]
 pub struct ModelsInfo {

@@ -9,11 +9,14 @@
 //! - [`find_meshes`], [`scan_meshes`]: every mesh file under a directory, recursively, in sorted
 //!   order, each file once (symlink loops are safe), non-regular files skipped and listed.
 //! - [`shapes`] (toy assets, prisms, pyramids) and [`families`] (the symmetry study's shapes).
+//! - [`perturb`]: perturbed copies (pose, subdivision, vertex noise, point clouds, units,
+//!   decimation) for robustness suites.
 
 pub mod families;
 mod geometry;
 mod obj;
 mod pcd;
+pub mod perturb;
 mod ply;
 pub mod shapes;
 

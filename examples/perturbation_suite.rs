@@ -1,0 +1,193 @@
+//! The perturbation suite (issue 9): the 30 T-LESS models changed the ways users' meshes differ
+//! from BOP's CAD models (pose, tessellation, noise, point clouds, units, decimation), each
+//! analysed with the default options and compared with BOP's `models_info.json` by groups
+//! (`gpsym::bop::compare`, the reference moved with the pose). Prints the agreement per variant
+//! and the objects that disagree.
+//!
+//! ```sh
+//! cargo run --example perturbation_suite -- [--seed N] [--set tuning|heldout|all] [--models 1,5,27]
+//! ```
+//!
+//! `--set tuning` (default) is the list the thresholds were tuned on (seed 1); `heldout` holds
+//! other levels (0.4 mm noise, 30k and 200k clouds, noise in % of the diameter, inches with
+//! noise), meant for other seeds. Data: `$GPSYM_SHARED` or `../shared` (as the tests).
+
+use gpsym::bop::{compare, object_id, ModelsInfo};
+use gpsym::mesh::perturb::{self, Perturbation};
+use gpsym::mesh::{find_meshes, Mesh};
+use gpsym::report::{analyze_mesh, ReportOptions, Unit};
+use nalgebra::Isometry3;
+use rayon::prelude::*;
+use std::path::PathBuf;
+use std::time::Instant;
+
+type Make = Box<dyn Fn(&Mesh, u64) -> gpsym::Result<(Mesh, Isometry3<f64>)> + Sync>;
+
+/// One variant: a name, how to make it from a model (in mm) and a seed, and the unit to analyse it in.
+struct Variant {
+    name: String,
+    make: Make,
+    unit: Option<Unit>,
+}
+
+fn plain(p: Perturbation) -> Variant {
+    Variant {
+        name: match p {
+            Perturbation::VertexNoise(s) => format!("vertex noise {s} mm"),
+            Perturbation::Cloud(n, s) if s > 0.0 => format!("cloud {n} + noise {s} mm"),
+            _ => p.name(),
+        },
+        make: Box::new(move |m, seed| p.apply(m, seed)),
+        unit: None,
+    }
+}
+
+/// Vertex noise of `pct` % of the model's diameter.
+fn noise_pct(pct: f64) -> Variant {
+    Variant {
+        name: format!("vertex noise {pct} % of d"),
+        make: Box::new(move |m, seed| {
+            let sigma = pct / 100.0 * m.diameter();
+            Ok((perturb::with_vertex_noise(m, sigma, seed), Isometry3::identity()))
+        }),
+        unit: None,
+    }
+}
+
+/// The model in another unit (`mm_per_unit` mm per mesh unit), after vertex noise `sigma_mm`.
+fn in_unit(name: &str, unit: Unit, sigma_mm: f64) -> Variant {
+    Variant {
+        name: name.into(),
+        make: Box::new(move |m, seed| {
+            let noisy = if sigma_mm > 0.0 {
+                perturb::with_vertex_noise(m, sigma_mm, seed)
+            } else {
+                m.clone()
+            };
+            Ok((perturb::scaled(&noisy, 1.0 / unit.to_mm()), Isometry3::identity()))
+        }),
+        unit: Some(unit),
+    }
+}
+
+fn variants(set: &str) -> Vec<Variant> {
+    use Perturbation::*;
+    let tuning = || {
+        vec![
+            plain(Pose),
+            plain(SubdividedPosed),
+            plain(VertexNoise(0.3)),
+            plain(VertexNoise(0.5)),
+            plain(Cloud(60_000, 0.0)),
+            plain(Cloud(60_000, 0.5)),
+            plain(Cloud(100_000, 0.0)),
+            plain(Cloud(10_000, 0.0)),
+            in_unit("in cm", Unit::Cm, 0.0),
+            in_unit("in inches", Unit::In, 0.0),
+            plain(DecimateShare(0.25)),
+            plain(DecimateFaces(2000)),
+        ]
+    };
+    let heldout = || {
+        vec![
+            plain(VertexNoise(0.4)),
+            plain(Cloud(30_000, 0.0)),
+            plain(Cloud(200_000, 0.0)),
+            plain(Cloud(20_000, 0.3)),
+            plain(Cloud(200_000, 0.3)),
+            noise_pct(0.1),
+            noise_pct(0.3),
+            noise_pct(0.5),
+            in_unit("in inches + noise 0.3 mm", Unit::In, 0.3),
+            plain(DecimateShare(0.1)),
+        ]
+    };
+    match set {
+        "heldout" => heldout(),
+        "all" => tuning().into_iter().chain(heldout()).collect(),
+        _ => tuning(),
+    }
+}
+
+fn shared_dir() -> PathBuf {
+    let rel = std::env::var("GPSYM_SHARED").unwrap_or_else(|_| "../shared".into());
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel)
+}
+
+fn arg_after(args: &[String], flag: &str) -> Option<String> {
+    args.iter()
+        .position(|a| a == flag)
+        .and_then(|i| args.get(i + 1).cloned())
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().collect();
+    let seed: u64 = arg_after(&args, "--seed").map_or(Ok(1), |s| s.parse())?;
+    let set = arg_after(&args, "--set").unwrap_or_else(|| "tuning".into());
+    let only: Option<Vec<u32>> = arg_after(&args, "--models")
+        .map(|s| s.split(',').map(|x| x.trim().parse()).collect())
+        .transpose()?;
+    let dir = shared_dir().join("data/tless/models");
+    let reference = ModelsInfo::load(&dir.join("models_info.json"))?;
+    let mut models: Vec<(u32, Mesh)> = find_meshes(&dir)?
+        .par_iter()
+        .filter_map(|f| Some((object_id(f)?, f.clone())))
+        .filter(|(id, _)| only.as_ref().is_none_or(|o| o.contains(id)))
+        .map(|(id, f)| Mesh::load(&f).map(|m| (id, m)))
+        .collect::<gpsym::Result<_>>()?;
+    models.sort_by_key(|m| m.0);
+    println!("{} T-LESS models, seed {seed}, set {set}", models.len());
+    let mut table = Vec::new();
+    for v in variants(&set) {
+        let t0 = Instant::now();
+        let opts = ReportOptions {
+            unit: v.unit,
+            ..ReportOptions::default()
+        };
+        let results: Vec<(u32, gpsym::report::Analysed, Isometry3<f64>)> = models
+            .par_iter()
+            .map(|(id, m)| {
+                let (mut p, pose) = (v.make)(m, seed.wrapping_mul(1000) + *id as u64)?;
+                p.source = format!("obj_{id:06}.ply").into();
+                Ok((*id, analyze_mesh(p, &opts, 0.0)?, pose))
+            })
+            .collect::<gpsym::Result<_>>()?;
+        let found = ModelsInfo::from_reports(
+            &results
+                .iter()
+                .map(|(_, r, _)| (r.report.clone(), r.mesh.bounding_box()))
+                .collect::<Vec<_>>(),
+        )?;
+        let moved = ModelsInfo {
+            objects: results
+                .iter()
+                .filter_map(|(id, _, pose)| {
+                    Some((*id, reference.objects.get(id)?.transformed(pose)))
+                })
+                .collect(),
+        };
+        let rows = compare(&found, &moved);
+        let misses: Vec<String> = rows
+            .iter()
+            .filter(|r| !r.agrees)
+            .map(|r| {
+                format!(
+                    "obj {} (BOP cat {} / {} discrete, found cat {} / {})",
+                    r.obj_id, r.reference_category, r.reference_discrete, r.category, r.discrete
+                )
+            })
+            .collect();
+        let agree = rows.len() - misses.len();
+        let secs = t0.elapsed().as_secs_f64();
+        println!("{:<36} {agree:>2}/{}  ({secs:.1} s)", v.name, rows.len());
+        for m in &misses {
+            println!("    {m}");
+        }
+        table.push((v.name, agree, rows.len()));
+    }
+    println!("\n| variant (seed {seed}) | agreement with BOP |\n|---|---|");
+    for (name, agree, n) in table {
+        println!("| {name} | {agree}/{n} |");
+    }
+    Ok(())
+}
