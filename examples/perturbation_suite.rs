@@ -8,6 +8,10 @@
 //! cargo run --example perturbation_suite -- [--seed N] [--set tuning|heldout|all] [--models 1,5,27]
 //! ```
 //!
+//! `--slip` prints, instead of the agreement, the slippage statistics per object (about BOP's
+//! continuous axis for round objects, the least-slipping principal axis for the others) and
+//! the noise estimates: the calibration data of the continuous-axis decision.
+//!
 //! `--set tuning` (default) is the list the thresholds were tuned on (seed 1); `heldout` holds
 //! other levels (0.4 mm noise, 30k and 200k clouds, noise in % of the diameter, inches with
 //! noise), meant for other seeds. Data: `$GPSYM_SHARED` or `../shared` (as the tests).
@@ -109,6 +113,70 @@ fn variants(set: &str) -> Vec<Variant> {
     }
 }
 
+/// `--slip`: the slippage shares and noise estimates of every model of one variant.
+fn slip_report(
+    v: &Variant,
+    models: &[(u32, Mesh)],
+    reference: &ModelsInfo,
+    seed: u64,
+) -> gpsym::Result<()> {
+    use gpsym::symmetry::SymmetryTest;
+    use nalgebra::{Unit, Vector3};
+    let rows: Vec<String> = models
+        .par_iter()
+        .map(|(id, m)| {
+            let (p, pose) = (v.make)(m, seed.wrapping_mul(1000) + *id as u64)?;
+            let (c, _) = p.centroid();
+            let d = p.diameter();
+            let t = SymmetryTest::new(&p, c, d, 100_000, 4000, 7);
+            let info = reference.objects.get(id).map(|i| i.transformed(&pose));
+            let cont = info
+                .as_ref()
+                .and_then(|i| i.symmetries_continuous.as_ref())
+                .and_then(|c| c.first().cloned());
+            let angle = 5f64.to_radians();
+            let (kind, s) = match cont {
+                Some(bc) => {
+                    let scale = v.unit.map_or(1.0, |u| u.to_mm());
+                    let axis = Vector3::from(bc.axis).normalize();
+                    let point = Vector3::from(bc.offset) / scale;
+                    let mut off = (point - c.coords) / d;
+                    off -= axis * axis.dot(&off);
+                    ("round", t.slip_shares(&axis, &off, angle))
+                }
+                None => {
+                    let pa = p.sample_surface(4000, 0x51).principal_axes(&c);
+                    let best = pa
+                        .axes
+                        .iter()
+                        .filter_map(|a: &Unit<Vector3<f64>>| {
+                            t.slip_shares(a, &Vector3::zeros(), angle)
+                        })
+                        .min_by(|a, b| a.agreed.total_cmp(&b.agreed));
+                    ("discrete", best)
+                }
+            };
+            let f = |x: Option<f64>| x.map_or("  -  ".into(), |x| format!("{x:.3}"));
+            Ok(format!(
+                "obj {id:>2} {kind:<8} slip face {} fine {} coarse {} agreed {} | floor {:.4} p95 {:.4} noise {:.5} id-mean {:.4}",
+                f(s.and_then(|s| s.face)),
+                f(s.map(|s| s.fine)),
+                f(s.map(|s| s.coarse)),
+                f(s.map(|s| s.agreed)),
+                t.noise_floor,
+                t.spacing_floor,
+                t.surface_noise,
+                t.identity_mean()
+            ))
+        })
+        .collect::<gpsym::Result<_>>()?;
+    println!("== {}", v.name);
+    for r in rows {
+        println!("{r}");
+    }
+    Ok(())
+}
+
 fn shared_dir() -> PathBuf {
     let rel = std::env::var("GPSYM_SHARED").unwrap_or_else(|_| "../shared".into());
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel)
@@ -137,6 +205,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .collect::<gpsym::Result<_>>()?;
     models.sort_by_key(|m| m.0);
     println!("{} T-LESS models, seed {seed}, set {set}", models.len());
+    if args.iter().any(|a| a == "--slip") {
+        for v in variants(&set) {
+            slip_report(&v, &models, &reference, seed)?;
+        }
+        return Ok(());
+    }
     let mut table = Vec::new();
     for v in variants(&set) {
         let t0 = Instant::now();

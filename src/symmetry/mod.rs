@@ -8,6 +8,7 @@
 
 mod category;
 mod grid;
+mod local;
 pub mod refine;
 mod search;
 mod set;
@@ -19,4 +20,4 @@ pub use search::{
     SymmetryCriteria, DEFAULT_MAX_ORDER, MAX_ORDER_LIMIT,
 };
 pub use set::SymmetrySet;
-pub use test::{SymmetryTest, TestStats};
+pub use test::{SlipShares, SymmetryTest, TestStats};

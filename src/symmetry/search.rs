@@ -43,6 +43,9 @@ pub struct SymmetryCriteria {
     pub slip_angle_deg: f64,
     /// Continuous axes: largest median distance at generic angles, as a multiple of the noise floor.
     pub continuous_max_median_over_floor: f64,
+    /// Continuous axes: the generic angles' median may exceed the noise floor by at most this
+    /// (units of d).
+    pub continuous_max_median_excess: f64,
 }
 
 impl Default for SymmetryCriteria {
@@ -59,6 +62,7 @@ impl Default for SymmetryCriteria {
             max_slip_share: 0.30,
             slip_angle_deg: 5.0,
             continuous_max_median_over_floor: 3.0,
+            continuous_max_median_excess: 0.006,
         }
     }
 }
@@ -89,12 +93,22 @@ impl SymmetryCriteria {
     /// accepted; features are still bounded by `min_within_4pct`).
     pub fn passes_continuous(&self, s: &TestStats, floor: f64, abs_floor: f64) -> bool {
         let hi = 0.04f64.max(abs_floor);
-        s.median
-            <= (self.continuous_max_median_over_floor * floor)
-                .max(self.min_median)
-                .max(0.5 * abs_floor)
+        s.median <= self.continuous_median_limit(floor, abs_floor)
             && s.within(hi) >= self.continuous_min_within_4pct
             && 1.0 - s.within(self.far) <= self.max_far_share
+    }
+}
+
+impl SymmetryCriteria {
+    /// The median bound of [`Self::passes_continuous`]: `continuous_max_median_over_floor` ×
+    /// the floor, but no more than `continuous_max_median_excess` above it (a coarse cloud's
+    /// large floor would otherwise forgive a systematic mismatch), and never below
+    /// `min_median` or half the tolerance floor.
+    pub fn continuous_median_limit(&self, floor: f64, abs_floor: f64) -> f64 {
+        (self.continuous_max_median_over_floor * floor)
+            .min(floor + self.continuous_max_median_excess)
+            .max(self.min_median)
+            .max(0.5 * abs_floor)
     }
 }
 
@@ -125,9 +139,9 @@ impl FailureWatch {
     /// [`SymmetryCriteria::passes_continuous`] over `n` points.
     fn new(c: &SymmetryCriteria, floor: f64, abs_floor: f64, n: usize, continuous: bool) -> Self {
         let nf = n as f64;
-        let (median_factor, lo, hi, min_within, max_moderate) = if continuous {
+        let (median_limit, lo, hi, min_within, max_moderate) = if continuous {
             (
-                c.continuous_max_median_over_floor,
+                c.continuous_median_limit(floor, abs_floor),
                 f64::INFINITY,
                 0.04f64.max(abs_floor),
                 c.continuous_min_within_4pct,
@@ -136,7 +150,9 @@ impl FailureWatch {
         } else {
             let lo = abs_floor.max(0.01);
             (
-                c.max_median_over_floor,
+                (c.max_median_over_floor * floor)
+                    .max(c.min_median)
+                    .max(0.5 * abs_floor),
                 lo,
                 0.04f64.max(lo),
                 c.min_within_4pct,
@@ -145,9 +161,7 @@ impl FailureWatch {
         };
         FailureWatch {
             seen: 0,
-            median_limit: (median_factor * floor)
-                .max(c.min_median)
-                .max(0.5 * abs_floor),
+            median_limit,
             lo,
             hi,
             far: c.far,
@@ -319,11 +333,15 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
         opts.n_probe,
         opts.seed,
     );
-    let abs_floor = tolerance_floor(opts, diameter, test.surface_noise)?;
+    // A coarse cloud's probe meets its target no closer than the cloud's spacing.
+    let abs_floor = tolerance_floor(opts, diameter, test.surface_noise)?.max(test.spacing_floor);
+    let raise = screen_raise(&test, mesh.is_point_cloud());
     let ctx = Ctx {
         test: &test,
         opts,
         abs_floor,
+        screen_max: SCREEN_MAX + raise,
+        refined_max: REFINED_MAX + raise,
     };
 
     // Spherical: generic rotations about generic axes all pass.
@@ -403,11 +421,28 @@ fn tolerance_floor(opts: &AnalysisOptions, diameter: f64, surface_noise: f64) ->
     Ok(rel.max(k * surface_noise).max(abs))
 }
 
+/// How much a true symmetry's truncated mean exceeds the clean-mesh level (units of d): the
+/// expected distance of a moved probe point — the identity's mean, with the surface noise of
+/// both copies where the probe and target lie on the same noisy triangles (a mesh; a cloud's
+/// identity distance holds its noise already) — beyond 0.003 d, the level on a clean mesh.
+/// The screening and refinement bounds are raised by it.
+fn screen_raise(test: &SymmetryTest, cloud: bool) -> f64 {
+    let noise2 = if cloud {
+        0.0
+    } else {
+        2.0 * test.surface_noise.powi(2)
+    };
+    ((test.identity_mean().powi(2) + noise2).sqrt() - 0.003).max(0.0)
+}
+
 struct Ctx<'a> {
     test: &'a SymmetryTest,
     opts: &'a AnalysisOptions,
     /// Absolute tolerance floor in units of the diameter.
     abs_floor: f64,
+    /// [`SCREEN_MAX`] and [`REFINED_MAX`], raised by [`screen_raise`].
+    screen_max: f64,
+    refined_max: f64,
 }
 
 const SCREEN_PROBES: usize = 256;
@@ -435,8 +470,8 @@ impl Ctx<'_> {
         // Cheap rejection first: a clear non-symmetry needs only a few hundred probe points.
         if self
             .test
-            .truncated_mean(r, offset, 400, REFINE_CAP, 2.0 * REFINED_MAX)
-            > 1.5 * REFINED_MAX
+            .truncated_mean(r, offset, 400, REFINE_CAP, 2.0 * self.refined_max)
+            > 1.5 * self.refined_max
         {
             return None;
         }
@@ -569,9 +604,9 @@ impl Ctx<'_> {
                             &line.offset,
                             48,
                             SCREEN_CAP,
-                            1.25 * SCREEN_MAX,
+                            1.25 * self.screen_max,
                         );
-                        if quick > 1.25 * SCREEN_MAX {
+                        if quick > 1.25 * self.screen_max {
                             return (f64::INFINITY, n);
                         }
                         (
@@ -580,13 +615,13 @@ impl Ctx<'_> {
                                 &line.offset,
                                 SCREEN_PROBES,
                                 SCREEN_CAP,
-                                SCREEN_MAX,
+                                self.screen_max,
                             ),
                             n,
                         )
                     })
                     .fold((f64::INFINITY, 0), |a, b| if b.0 < a.0 { b } else { a });
-                (best.0 < SCREEN_MAX).then_some((*dir, best.0, best.1))
+                (best.0 < self.screen_max).then_some((*dir, best.0, best.1))
             })
             .collect();
         // Cluster unsigned directions (best first), then refine and decide each cluster.
@@ -630,13 +665,13 @@ impl Ctx<'_> {
                                 &line.offset,
                                 SCREEN_PROBES,
                                 SCREEN_CAP,
-                                SCREEN_MAX,
+                                self.screen_max,
                             ),
                             n,
                         )
                     })
                     .fold((f64::INFINITY, 2), |a, b| if b.0 < a.0 { b } else { a });
-                if best.0 < SCREEN_MAX {
+                if best.0 < self.screen_max {
                     seeds.insert(0, (e, best.1));
                 }
             }
@@ -687,7 +722,7 @@ impl Ctx<'_> {
         // Cheap gate: the seed must improve to a plausible score on a small probe set first.
         let (coarse, coarse_score) =
             refine_line(self.test, start, &angle_set, false, 300, REFINE_CAP, 0.02);
-        if coarse_score > 2.0 * REFINED_MAX {
+        if coarse_score > 2.0 * self.refined_max {
             return None;
         }
         let (line, score) = refine_line(
@@ -699,14 +734,14 @@ impl Ctx<'_> {
             REFINE_CAP,
             0.005,
         );
-        if score > 2.0 * REFINED_MAX {
+        if score > 2.0 * self.refined_max {
             return None;
         }
         let line = AxisLine {
             dir: canonical(line.dir),
             offset: line.offset,
         };
-        if score <= REFINED_MAX {
+        if score <= self.refined_max {
             if let Some(d) = self.decide_order(line) {
                 return Some(d);
             }
@@ -770,8 +805,8 @@ impl Ctx<'_> {
                 &line.offset,
                 SCREEN_PROBES,
                 SCREEN_CAP,
-                SCREEN_MAX,
-            ) < SCREEN_MAX
+                self.screen_max,
+            ) < self.screen_max
         };
         let large: Vec<f64> = [2u32, 3, 4]
             .iter()

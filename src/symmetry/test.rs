@@ -4,8 +4,15 @@
 //! independent sample set (the *probe*) is moved by the candidate rotation and each moved probe
 //! point's distance to the nearest target point is taken. Distances are expressed as fractions of
 //! the object's diameter, so every threshold is relative to the object (docs/symmetry-test.md).
+//! A point cloud is split into target and probe instead (its points are all the samples there
+//! are). The probe also carries normals for the slippage test (face normals where there are
+//! faces, and PCA normals at two scales) and the surface-noise estimate.
+//!
+//! Entry points: [`SymmetryTest::new`], [`SymmetryTest::stats`] / [`SymmetryTest::distances`]
+//! (the moved probe's distances), [`SymmetryTest::slip_shares`] (slippage), [`stats_of`].
 
 use super::grid::{Local, NearGrid};
+use super::local;
 use crate::mesh::Mesh;
 use crate::so3::kdtree::KdTree;
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
@@ -24,13 +31,21 @@ pub struct SymmetryTest {
     probe: Vec<Vector3<f32>>,
     /// Face normals of the probe points (empty for point clouds).
     probe_normals: Vec<Vector3<f32>>,
+    /// PCA normals of the probe points over [`FINE_RADIUS`] and [`COARSE_RADIUS`]
+    /// ([`super::local::pca_normals`]).
+    pca_fine: Vec<Vector3<f32>>,
+    pca_coarse: Vec<Vector3<f32>>,
+    /// 95th percentile of the unmoved probe's nearest-target distances (units of d): how far
+    /// apart the target samples are (a coarse point cloud's spacing), the least tolerance a
+    /// moved probe point can be held to.
+    pub spacing_floor: f64,
     /// Median nearest-target distance of an unmoved probe point (the sampling noise floor), in
     /// units of the diameter.
     pub noise_floor: f64,
     /// Mean nearest-target distance of an unmoved probe point, units of the diameter.
     identity_mean: f64,
-    /// Estimated surface noise (units of the diameter): the median distance of a probe point
-    /// from the plane of its nearest target samples.
+    /// Estimated surface noise (units of the diameter): the median scatter of the target
+    /// samples about local quadrics ([`super::local::quadric_noise`]).
     pub surface_noise: f64,
 }
 
@@ -159,7 +174,9 @@ impl SymmetryTest {
         new - axis.into_inner() * axis.dot(&new)
     }
 
-    /// Builds the test from `n_target` target and `n_probe` probe samples of the surface.
+    /// Builds the test from `n_target` target and `n_probe` probe samples of the surface. A
+    /// point cloud is split instead ([`split_cloud`]): its points are the only samples of the
+    /// surface there are, and a probe drawn from the target itself would land on it exactly.
     pub fn new(
         mesh: &Mesh,
         center: Point3<f64>,
@@ -170,17 +187,23 @@ impl SymmetryTest {
     ) -> Self {
         let scale = 1.0 / diameter;
         let to_local = |p: &Point3<f64>| ((p - center) * scale).cast::<f32>();
-        let target = mesh.sample_surface(n_target, seed);
-        let mut target_pts: Vec<[f32; 3]> =
-            target.points.iter().map(|p| to_local(p).into()).collect();
-        if mesh.is_point_cloud() {
-            // A point cloud is its own target; duplicates are harmless.
-            target_pts = mesh.vertices.iter().map(|p| to_local(p).into()).collect();
-        }
-        let probe_src = mesh.sample_surface(n_probe, seed ^ 0x9e37_79b9_7f4a_7c15);
-        let probe: Vec<Vector3<f32>> = probe_src.points.iter().map(to_local).collect();
-        let probe_normals: Vec<Vector3<f32>> =
-            probe_src.normals.iter().map(|n| n.cast::<f32>()).collect();
+        type Samples = (Vec<[f32; 3]>, Vec<Vector3<f32>>, Vec<Vector3<f32>>);
+        let (target_pts, probe, probe_normals): Samples = if mesh.is_point_cloud() {
+            let (t, p) = split_cloud(mesh, n_target, n_probe, seed);
+            (
+                t.iter().map(|p| to_local(p).into()).collect(),
+                p.iter().map(to_local).collect(),
+                Vec::new(),
+            )
+        } else {
+            let target = mesh.sample_surface(n_target, seed);
+            let probe_src = mesh.sample_surface(n_probe, seed ^ 0x9e37_79b9_7f4a_7c15);
+            (
+                target.points.iter().map(|p| to_local(p).into()).collect(),
+                probe_src.points.iter().map(to_local).collect(),
+                probe_src.normals.iter().map(|n| n.cast::<f32>()).collect(),
+            )
+        };
         let tree = KdTree::new(
             target_pts
                 .iter()
@@ -189,6 +212,9 @@ impl SymmetryTest {
                 .collect(),
         );
         let grid = NearGrid::new(&target_pts, GRID_CELL);
+        let pca_fine = local::pca_normals(&tree, &target_pts, &probe, FINE_RADIUS);
+        let pca_coarse = local::pca_normals(&tree, &target_pts, &probe, COARSE_RADIUS);
+        let surface_noise = local::quadric_noise(&tree, &target_pts, &probe, FINE_RADIUS);
         let mut test = SymmetryTest {
             center,
             diameter,
@@ -197,15 +223,18 @@ impl SymmetryTest {
             target: target_pts,
             probe,
             probe_normals,
+            pca_fine,
+            pca_coarse,
+            spacing_floor: 0.0,
             noise_floor: 0.0,
             identity_mean: 0.0,
-            surface_noise: 0.0,
+            surface_noise,
         };
-        test.surface_noise = surface_noise(&test.tree, &test.target, &test.probe);
         let mut d0 = test.distances(&UnitQuaternion::identity(), &Vector3::zeros(), usize::MAX);
         let s0 = stats_of(&mut d0);
         test.noise_floor = s0.median;
         test.identity_mean = s0.mean;
+        test.spacing_floor = s0.sorted.get((s0.sorted.len() * 95) / 100).copied().unwrap_or(0.0);
         test
     }
 
@@ -290,36 +319,54 @@ impl SymmetryTest {
     /// `axis`: the share of probe points whose surface normal has a tangential component
     /// |n · t| > sin(`angle_rad`), t the unit direction of motion under the rotation. A surface of
     /// revolution has none (its normals are perpendicular to the motion; Gelfand & Guibas' slippage).
-    /// Points within 1 % of d of the axis are skipped. `None` for point clouds (no normals).
-    pub fn slip_share(
+    /// Points within 1 % of d of the axis are skipped. See [`SlipShares`] for the normals.
+    pub fn slip_shares(
         &self,
         axis: &Vector3<f64>,
         offset: &Vector3<f64>,
         angle_rad: f64,
-    ) -> Option<f64> {
-        if self.probe_normals.len() != self.probe.len() || self.probe.is_empty() {
+    ) -> Option<SlipShares> {
+        if self.probe.is_empty() || self.pca_coarse.len() != self.probe.len() {
             return None;
         }
+        let has_faces = self.probe_normals.len() == self.probe.len();
         let e = axis.cast::<f32>();
         let o = offset.cast::<f32>();
         let limit = angle_rad.sin() as f32;
-        let (mut total, mut slipping) = (0usize, 0usize);
-        for (p, n) in self.probe.iter().zip(&self.probe_normals) {
+        let (mut total, mut face, mut fine, mut coarse, mut all) = (0usize, 0, 0, 0, 0);
+        for (i, p) in self.probe.iter().enumerate() {
             let t = e.cross(&(p - o));
             let tn = t.norm();
             if tn < 0.01 {
                 continue;
             }
             total += 1;
-            if (n.dot(&t) / tn).abs() > limit {
-                slipping += 1;
-            }
+            let slips = |n: Option<&Vector3<f32>>| n.is_some_and(|n| (n.dot(&t) / tn).abs() > limit);
+            let sf = slips(self.probe_normals.get(i));
+            let s1 = slips(self.pca_fine.get(i));
+            let s2 = slips(self.pca_coarse.get(i));
+            face += usize::from(sf);
+            fine += usize::from(s1);
+            coarse += usize::from(s2);
+            all += usize::from(s1 && s2 && (sf || !has_faces));
         }
-        Some(if total == 0 {
-            0.0
-        } else {
-            slipping as f64 / total as f64
+        let share = |k: usize| if total == 0 { 0.0 } else { k as f64 / total as f64 };
+        Some(SlipShares {
+            face: has_faces.then(|| share(face)),
+            fine: share(fine),
+            coarse: share(coarse),
+            agreed: share(all),
         })
+    }
+
+    /// The slippage statistic the continuous-axis decision uses: [`SlipShares::agreed`].
+    pub fn slip_share(
+        &self,
+        axis: &Vector3<f64>,
+        offset: &Vector3<f64>,
+        angle_rad: f64,
+    ) -> Option<f64> {
+        self.slip_shares(axis, offset, angle_rad).map(|s| s.agreed)
     }
 
     /// Full distance statistics for a rotation about the line through `center + offset`.
@@ -329,52 +376,57 @@ impl SymmetryTest {
     }
 }
 
-/// Target samples the local plane of the surface-noise estimate is fitted to.
-pub const NOISE_NEIGHBOURS: usize = 16;
+/// Radius (units of d) of the fine PCA normals and of the surface-noise quadrics: small enough
+/// for T-LESS's features, large enough to average 0.5 % d noise to a few degrees.
+pub const FINE_RADIUS: f64 = 0.015;
 
-/// Probe points the surface noise is measured at.
-const NOISE_PROBES: usize = 1000;
+/// Radius (units of d) of the coarse PCA normals: noise of 0.5 % d tilts them by ≈ 1°.
+pub const COARSE_RADIUS: f64 = 0.04;
 
-/// The surface noise of the sampled surface, in units of the diameter: the median, over up to
-/// [`NOISE_PROBES`] probe points, of the distance of the probe point from the least-squares plane
-/// of its [`NOISE_NEIGHBOURS`] nearest target samples (coincident ones left out: a point
-/// cloud's probe is part of its target). The neighbourhood is about 1 % of d across for a mesh's
-/// 100 000 samples: on a clean surface the distance is the curvature's sagitta (≈ 1e-5 d), on a
-/// noisy one it grows with the noise; edges, corners and thin walls are a minority of the
-/// neighbourhoods, which the median ignores. 0 when too few neighbourhoods hold enough points.
-pub(crate) fn surface_noise(tree: &KdTree<3>, target: &[[f32; 3]], probe: &[Vector3<f32>]) -> f64 {
-    let step = (probe.len() / NOISE_PROBES).max(1);
-    let mut near: Vec<(f32, u32)> = Vec::new();
-    let mut off_plane: Vec<f64> = Vec::new();
-    for p in probe.iter().step_by(step) {
-        near.clear();
-        tree.nearest_n(&[p.x, p.y, p.z], NOISE_NEIGHBOURS + 1, &mut near);
-        let pts: Vec<Vector3<f64>> = near
-            .iter()
-            .filter(|&&(d2, _)| d2 > 1e-14)
-            .filter_map(|&(_, id)| target.get(id as usize))
-            .map(|t| Vector3::new(t[0] as f64, t[1] as f64, t[2] as f64))
-            .take(NOISE_NEIGHBOURS)
-            .collect();
-        if pts.len() < 6 {
-            continue;
-        }
-        let mean = pts.iter().sum::<Vector3<f64>>() / pts.len() as f64;
-        let mut cov = nalgebra::Matrix3::<f64>::zeros();
-        for q in &pts {
-            let d = q - mean;
-            cov += d * d.transpose();
-        }
-        let eig = cov.symmetric_eigen();
-        let imin = eig.eigenvalues.imin();
-        let normal = eig.eigenvectors.column(imin).into_owned();
-        off_plane.push((p.cast::<f64>() - mean).dot(&normal).abs());
+/// Shares of the probe points that slip under a continuous rotation
+/// ([`SymmetryTest::slip_shares`]), by the normals used: the face normals (meshes only), PCA
+/// normals over [`FINE_RADIUS`] and [`COARSE_RADIUS`], and `agreed`, the points where every
+/// available normal slips. Vertex noise tilts face normals and the fine PCA ones; a discrete
+/// object's facets slip under all of them.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct SlipShares {
+    /// Face normals (`None` for a point cloud).
+    pub face: Option<f64>,
+    /// PCA normals over [`FINE_RADIUS`].
+    pub fine: f64,
+    /// PCA normals over [`COARSE_RADIUS`].
+    pub coarse: f64,
+    /// Every available normal slips.
+    pub agreed: f64,
+}
+
+/// Largest share of a point cloud that goes to the probe.
+const CLOUD_PROBE_SHARE: usize = 3;
+
+/// The split of a point cloud into target and probe: a seeded shuffle, the first
+/// min(`n_probe`, n/3) points the probe, the rest (at most 3 × `n_target`) the target. The
+/// probe then meets the target at the cloud's own spacing, as a mesh's independent samples do.
+fn split_cloud(
+    mesh: &Mesh,
+    n_target: usize,
+    n_probe: usize,
+    seed: u64,
+) -> (Vec<Point3<f64>>, Vec<Point3<f64>>) {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed ^ 0x636c_6f75_64);
+    let mut pts = mesh.vertices.clone();
+    let n = pts.len();
+    let n_probe = (n / CLOUD_PROBE_SHARE).clamp(1, n_probe.max(1)).min(n);
+    let keep = (n_probe + 3 * n_target.max(1)).min(n);
+    // Partial Fisher–Yates over the points that are used.
+    for i in 0..keep {
+        let j = rng.random_range(i..n);
+        pts.swap(i, j);
     }
-    if off_plane.len() < 10 {
-        return 0.0;
-    }
-    off_plane.sort_by(f64::total_cmp);
-    off_plane[off_plane.len() / 2]
+    pts.truncate(keep);
+    let target = pts.split_off(n_probe);
+    let target = if target.is_empty() { pts.clone() } else { target };
+    (target, pts)
 }
 
 /// Statistics of a distance sample (sorted in place).
