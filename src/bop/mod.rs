@@ -455,4 +455,29 @@ mod tests {
         let row = one(info(&[g * g], &[]), info(&full, &[]));
         assert!(!row.agrees, "{row:?}");
     }
+
+    /// Moving the object and its annotation together keeps the annotation valid: conjugated
+    /// rotations and moved axes agree with the symmetries of the moved object.
+    #[test]
+    fn transformed_annotation_follows_the_pose() {
+        let g = rot(Vector3::z(), std::f64::consts::FRAC_PI_2);
+        let pose = nalgebra::Isometry3::from_parts(
+            nalgebra::Translation3::new(5.0, -2.0, 7.0),
+            rot(Vector3::new(0.3, -0.5, 0.8), 1.1),
+        );
+        let moved = info(&[g], &[]).transformed(&pose);
+        let g_moved = pose.rotation * g * pose.rotation.inverse();
+        assert!(one(moved.clone(), info(&[g_moved], &[])).agrees);
+        assert!(!one(moved, info(&[g], &[])).agrees);
+        // The matrix maps moved points as the symmetry maps the original ones.
+        let m = info(&[g], &[]).transformed(&pose).symmetries_discrete.unwrap_or_default();
+        let s = nalgebra::Matrix4::from_row_slice(&m[0]);
+        let x = nalgebra::Point3::new(1.0, 2.0, 3.0);
+        let expected = pose * (g * x);
+        let got = s * (pose * x).to_homogeneous();
+        assert!((got.xyz() - expected.coords).norm() < 1e-9);
+        let c = info(&[], &[[0.0, 0.0, 1.0]]).transformed(&pose);
+        let axis = Vector3::from(c.symmetries_continuous.unwrap_or_default()[0].axis);
+        assert!((axis - pose.rotation * Vector3::z()).norm() < 1e-12);
+    }
 }

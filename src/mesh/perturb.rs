@@ -183,6 +183,8 @@ pub fn decimated(mesh: &Mesh, target_faces: usize) -> Result<Mesh> {
             break;
         }
     }
+    // A budget too small for any surface leaves nothing valid to return.
+    best.validate()?;
     Ok(best)
 }
 

@@ -1,11 +1,15 @@
 //! The perturbation suite (issue 9): the T-LESS models changed the ways users' meshes differ
-//! from BOP's (another unit or scale, ...), each variant generated here from the models in
-//! ../shared, compared with BOP's `models_info.json` by groups (`gpsym::bop::compare`).
+//! from BOP's (another unit or scale, vertex noise, point clouds), each variant generated here
+//! from the models in ../shared (`gpsym::mesh::perturb`, at a fixed seed), compared with BOP's
+//! `models_info.json` by groups (`gpsym::bop::compare`). The whole suite, with more variants
+//! and seeds, is `cargo run --example perturbation_suite` (docs/symmetry-test.md).
 
 use crate::common;
 
 use gpsym::bop::{compare, object_id, ModelsInfo};
-use gpsym::mesh::{find_meshes, Mesh};
+use gpsym::mesh::perturb::{self, Perturbation};
+use gpsym::mesh::{find_meshes, shapes, Mesh};
+use gpsym::symmetry::{analyze, AnalysisOptions, Category};
 use gpsym::report::{analyze_mesh, Analysed, ReportOptions, Unit};
 use rayon::prelude::*;
 use std::sync::OnceLock;
@@ -41,6 +45,21 @@ fn scaled(scale: f64) -> Vec<(u32, Mesh)> {
                 v.coords *= scale;
             }
             (*id, m)
+        })
+        .collect()
+}
+
+/// Every model changed by `p` at `seed` (per object: `seed` × 1000 + id, as the example does).
+/// The variants used here involve no pose, so BOP's annotation applies unchanged.
+fn perturbed(p: Perturbation, seed: u64) -> Vec<(u32, Mesh)> {
+    tless()
+        .par_iter()
+        .map(|(id, m)| {
+            let (mesh, pose) = p
+                .apply(m, seed * 1000 + *id as u64)
+                .unwrap_or_else(|e| panic!("obj {id}: {e}"));
+            assert_eq!(pose, nalgebra::Isometry3::identity());
+            (*id, mesh)
         })
         .collect()
 }
@@ -133,4 +152,48 @@ fn tless_in_mm_cm_m_and_x1000_agree_with_bop_and_give_the_same_report_up_to_scal
         "across units: axes differ by up to {worst_axis_deg:.4}°, axis points by \
          {worst_point:.2e} d, residuals by {worst_residual:.2e} d"
     );
+}
+
+/// Scanner-level vertex noise (σ = 0.3 mm, 0.14–0.5 % of the diameters) and a 30 000-point cloud
+/// of each surface (no faces) agree with BOP nearly as well as the clean models (seed 3, not a
+/// tuning seed; docs/symmetry-test.md has the suite on more seeds and levels).
+#[test]
+fn tless_with_vertex_noise_and_as_point_clouds_agree_with_bop() {
+    for (p, at_least) in [
+        (Perturbation::VertexNoise(0.3), NOISE_AT_LEAST),
+        (Perturbation::Cloud(30_000, 0.0), CLOUD_AT_LEAST),
+    ] {
+        let (_, bad) = analyse_and_compare(perturbed(p, 3), Some(Unit::Mm));
+        assert!(
+            30 - bad.len() >= at_least,
+            "{}: {}/30 agree (at least {at_least} expected); disagree: {bad:?}",
+            p.name(),
+            30 - bad.len()
+        );
+    }
+}
+
+const NOISE_AT_LEAST: usize = 27;
+const CLOUD_AT_LEAST: usize = 27;
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 4, ..Default::default() })]
+
+    /// A finely tessellated 5-gon pyramid keeps its C₅ under vertex noise of 0.3 % of the
+    /// diameter, and as a 20 000-point cloud, whatever the seed.
+    #[test]
+    fn noisy_and_sampled_pyramid_keeps_its_order(seed in 0u64..1_000_000) {
+        let fine = perturb::subdivided(&perturb::subdivided(&perturb::subdivided(
+            &shapes::pyramid(5, 30.0, 50.0),
+        )));
+        let sigma = 0.003 * fine.diameter();
+        for mesh in [
+            perturb::with_vertex_noise(&fine, sigma, seed),
+            perturb::point_cloud(&fine, 20_000, 0.0, seed).expect("cloud"),
+        ] {
+            let a = analyze(&mesh, &AnalysisOptions::default()).expect("analysis");
+            proptest::prop_assert_eq!(a.category, Category::Discrete, "{:?}", a.axes);
+            proptest::prop_assert_eq!(a.axes[0].order, Some(5));
+        }
+    }
 }
