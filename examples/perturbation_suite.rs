@@ -152,17 +152,17 @@ fn slip_report(
                         .filter_map(|a: &Unit<Vector3<f64>>| {
                             t.slip_shares(a, &Vector3::zeros(), angle)
                         })
-                        .min_by(|a, b| a.agreed.total_cmp(&b.agreed));
+                        .min_by(|a, b| a.used.total_cmp(&b.used));
                     ("discrete", best)
                 }
             };
             let f = |x: Option<f64>| x.map_or("  -  ".into(), |x| format!("{x:.3}"));
             Ok(format!(
-                "obj {id:>2} {kind:<8} slip face {} fine {} coarse {} agreed {} | floor {:.4} p95 {:.4} noise {:.5} id-mean {:.4}",
+                "obj {id:>2} {kind:<8} slip face {} pca {} used {} trust {:.3} | floor {:.4} p95 {:.4} noise {:.5} id-mean {:.4}",
                 f(s.and_then(|s| s.face)),
-                f(s.map(|s| s.fine)),
-                f(s.map(|s| s.coarse)),
-                f(s.map(|s| s.agreed)),
+                f(s.map(|s| s.pca)),
+                f(s.map(|s| s.used)),
+                t.face_trust,
                 t.noise_floor,
                 t.spacing_floor,
                 t.surface_noise,

@@ -853,7 +853,8 @@ impl Ctx<'_> {
             m
         };
         // Continuous first: a surface of revolution (slippage) that also lands on itself at
-        // generic angles. Point clouds have no normals: every generic angle must pass the strict test.
+        // generic angles. Without normals (no probe point has neighbours enough for PCA) every
+        // generic angle must pass the strict test.
         let generic = [
             137.507_764f64.to_radians(),
             1.0,
@@ -900,7 +901,7 @@ impl Ctx<'_> {
                 passing.push(n);
             }
         }
-        // Every order up to the search limit passes on a point cloud (no slippage test):
+        // Every order up to the search limit passes without a slippage test:
         // continuous for all practical purposes.
         if slip.is_none() && passing.len() as u32 == max - 1 {
             return Some(Detection {

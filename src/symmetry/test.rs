@@ -31,10 +31,14 @@ pub struct SymmetryTest {
     probe: Vec<Vector3<f32>>,
     /// Face normals of the probe points (empty for point clouds).
     probe_normals: Vec<Vector3<f32>>,
-    /// PCA normals of the probe points over [`FINE_RADIUS`] and [`COARSE_RADIUS`]
-    /// ([`super::local::pca_normals`]).
-    pca_fine: Vec<Vector3<f32>>,
-    pca_coarse: Vec<Vector3<f32>>,
+    /// The more planar of the PCA normals over [`FINE_RADIUS`] and [`COARSE_RADIUS`] (zero
+    /// where neither neighbourhood is planar; [`super::local::pca_normals`]).
+    pca_normals: Vec<Vector3<f32>>,
+    /// The normals of the slippage test ([`super::local::slip_normals`]; zero = unknown).
+    slip_normals: Vec<Vector3<f32>>,
+    /// Share of the probe points whose face normal agrees with the PCA normal (1 for a cloud):
+    /// low when vertex noise tilts the faces.
+    pub face_trust: f64,
     /// 95th percentile of the unmoved probe's nearest-target distances (units of d): how far
     /// apart the target samples are (a coarse point cloud's spacing), the least tolerance a
     /// moved probe point can be held to.
@@ -212,8 +216,10 @@ impl SymmetryTest {
                 .collect(),
         );
         let grid = NearGrid::new(&target_pts, GRID_CELL);
-        let pca_fine = local::pca_normals(&tree, &target_pts, &probe, FINE_RADIUS);
-        let pca_coarse = local::pca_normals(&tree, &target_pts, &probe, COARSE_RADIUS);
+        let fine = local::pca_normals(&tree, &target_pts, &probe, FINE_RADIUS);
+        let coarse = local::pca_normals(&tree, &target_pts, &probe, COARSE_RADIUS);
+        let (slip_normals, face_trust) = local::slip_normals(&probe_normals, &fine, &coarse);
+        let (no_faces, _) = local::slip_normals(&[], &fine, &coarse);
         let surface_noise = local::quadric_noise(&tree, &target_pts, &probe, FINE_RADIUS);
         let mut test = SymmetryTest {
             center,
@@ -223,8 +229,9 @@ impl SymmetryTest {
             target: target_pts,
             probe,
             probe_normals,
-            pca_fine,
-            pca_coarse,
+            pca_normals: no_faces,
+            slip_normals,
+            face_trust,
             spacing_floor: 0.0,
             noise_floor: 0.0,
             identity_mean: 0.0,
@@ -326,47 +333,48 @@ impl SymmetryTest {
         offset: &Vector3<f64>,
         angle_rad: f64,
     ) -> Option<SlipShares> {
-        if self.probe.is_empty() || self.pca_coarse.len() != self.probe.len() {
+        if self.probe.is_empty() || self.slip_normals.len() != self.probe.len() {
             return None;
         }
-        let has_faces = self.probe_normals.len() == self.probe.len();
         let e = axis.cast::<f32>();
         let o = offset.cast::<f32>();
         let limit = angle_rad.sin() as f32;
-        let (mut total, mut face, mut fine, mut coarse, mut all) = (0usize, 0, 0, 0, 0);
-        for (i, p) in self.probe.iter().enumerate() {
-            let t = e.cross(&(p - o));
-            let tn = t.norm();
-            if tn < 0.01 {
-                continue;
+        let share = |normals: &[Vector3<f32>]| -> Option<f64> {
+            if normals.len() != self.probe.len() {
+                return None;
             }
-            total += 1;
-            let slips = |n: Option<&Vector3<f32>>| n.is_some_and(|n| (n.dot(&t) / tn).abs() > limit);
-            let sf = slips(self.probe_normals.get(i));
-            let s1 = slips(self.pca_fine.get(i));
-            let s2 = slips(self.pca_coarse.get(i));
-            face += usize::from(sf);
-            fine += usize::from(s1);
-            coarse += usize::from(s2);
-            all += usize::from(s1 && s2 && (sf || !has_faces));
-        }
-        let share = |k: usize| if total == 0 { 0.0 } else { k as f64 / total as f64 };
+            let (mut total, mut slipping) = (0usize, 0usize);
+            for (p, n) in self.probe.iter().zip(normals) {
+                let t = e.cross(&(p - o));
+                let tn = t.norm();
+                // Near the axis the motion is too small to tell; a zero normal is unknown.
+                if tn < 0.01 || n.norm_squared() < 0.5 {
+                    continue;
+                }
+                total += 1;
+                slipping += usize::from((n.dot(&t) / tn).abs() > limit);
+            }
+            Some(if total == 0 {
+                0.0
+            } else {
+                slipping as f64 / total as f64
+            })
+        };
         Some(SlipShares {
-            face: has_faces.then(|| share(face)),
-            fine: share(fine),
-            coarse: share(coarse),
-            agreed: share(all),
+            face: share(&self.probe_normals),
+            pca: share(&self.pca_normals).unwrap_or(0.0),
+            used: share(&self.slip_normals).unwrap_or(0.0),
         })
     }
 
-    /// The slippage statistic the continuous-axis decision uses: [`SlipShares::agreed`].
+    /// The slippage statistic the continuous-axis decision uses: [`SlipShares::used`].
     pub fn slip_share(
         &self,
         axis: &Vector3<f64>,
         offset: &Vector3<f64>,
         angle_rad: f64,
     ) -> Option<f64> {
-        self.slip_shares(axis, offset, angle_rad).map(|s| s.agreed)
+        self.slip_shares(axis, offset, angle_rad).map(|s| s.used)
     }
 
     /// Full distance statistics for a rotation about the line through `center + offset`.
@@ -384,20 +392,17 @@ pub const FINE_RADIUS: f64 = 0.015;
 pub const COARSE_RADIUS: f64 = 0.04;
 
 /// Shares of the probe points that slip under a continuous rotation
-/// ([`SymmetryTest::slip_shares`]), by the normals used: the face normals (meshes only), PCA
-/// normals over [`FINE_RADIUS`] and [`COARSE_RADIUS`], and `agreed`, the points where every
-/// available normal slips. Vertex noise tilts face normals and the fine PCA ones; a discrete
-/// object's facets slip under all of them.
+/// ([`SymmetryTest::slip_shares`]), by the normals used: the face normals alone (meshes only),
+/// the PCA normals alone, and the normals the decision uses ([`super::local::slip_normals`]:
+/// face normals where they agree with PCA, PCA normals where noise tilts the faces).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct SlipShares {
     /// Face normals (`None` for a point cloud).
     pub face: Option<f64>,
-    /// PCA normals over [`FINE_RADIUS`].
-    pub fine: f64,
-    /// PCA normals over [`COARSE_RADIUS`].
-    pub coarse: f64,
-    /// Every available normal slips.
-    pub agreed: f64,
+    /// PCA normals (the more planar of the two radii).
+    pub pca: f64,
+    /// The normals the decision uses.
+    pub used: f64,
 }
 
 /// Largest share of a point cloud that goes to the probe.
