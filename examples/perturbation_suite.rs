@@ -158,15 +158,74 @@ fn slip_report(
             };
             let f = |x: Option<f64>| x.map_or("  -  ".into(), |x| format!("{x:.3}"));
             Ok(format!(
-                "obj {id:>2} {kind:<8} slip face {} pca {} used {} trust {:.3} | floor {:.4} p95 {:.4} noise {:.5} id-mean {:.4}",
+                "obj {id:>2} {kind:<8} slip face {} pca {} used {} rough {:.1} | floor {:.4} p95 {:.4} noise {:.5} id-mean {:.4}",
                 f(s.and_then(|s| s.face)),
                 f(s.map(|s| s.pca)),
                 f(s.map(|s| s.used)),
-                t.face_trust,
+                t.face_roughness_deg,
                 t.noise_floor,
                 t.spacing_floor,
                 t.surface_noise,
                 t.identity_mean()
+            ))
+        })
+        .collect::<gpsym::Result<_>>()?;
+    println!("== {}", v.name);
+    for r in rows {
+        println!("{r}");
+    }
+    Ok(())
+}
+
+/// `--flips`: the distance statistics of BOP's first discrete symmetry of every model with one,
+/// against the bounds of the discrete test (median, moderate band, within 4 % d, far share).
+fn flip_report(
+    v: &Variant,
+    models: &[(u32, Mesh)],
+    reference: &ModelsInfo,
+    seed: u64,
+) -> gpsym::Result<()> {
+    use gpsym::symmetry::SymmetryTest;
+    use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+    let rows: Vec<String> = models
+        .par_iter()
+        .filter_map(|(id, m)| {
+            let info = reference.objects.get(id)?;
+            info.symmetries_discrete.as_ref()?.first()?;
+            Some((id, m, info))
+        })
+        .map(|(id, m, info)| {
+            let (p, pose) = (v.make)(m, seed.wrapping_mul(1000) + *id as u64)?;
+            let (c, _) = p.centroid();
+            let d = p.diameter();
+            let t = SymmetryTest::new(&p, c, d, 100_000, 4000, 7);
+            let moved = info.transformed(&pose);
+            let sd = moved.symmetries_discrete.unwrap_or_default();
+            let mm = &sd[0];
+            let r = Matrix3::new(mm[0], mm[1], mm[2], mm[4], mm[5], mm[6], mm[8], mm[9], mm[10]);
+            let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix(&r));
+            // The symmetry x -> R x + t fixes the axis line; its point nearest the centroid.
+            let scale = v.unit.map_or(1.0, |u| u.to_mm());
+            let tr = Vector3::new(mm[3], mm[7], mm[11]) / scale;
+            let axis = q.axis().map_or(Vector3::z(), |a| a.into_inner());
+            // Solve (I - R) x = t in the least-squares sense for a point on the axis.
+            let a = Matrix3::identity() - r;
+            let x = a.pseudo_inverse(1e-9).map_or(Vector3::zeros(), |pi| pi * tr);
+            let mut off = (x - c.coords) / d;
+            off -= axis * axis.dot(&off);
+            let s = t.stats(&q, &off);
+            let floor = (4.0 * t.surface_noise).max(if t.spacing_floor > 0.01 { t.spacing_floor } else { 0.0 });
+            let lo = floor.max(0.01);
+            let hi = lo.max(0.04);
+            let med_lim = (2.0 * t.noise_floor).max(0.002).max(0.5 * floor);
+            Ok(format!(
+                "obj {id:>2} median {:.4}/{med_lim:.4} moderate {:.3}/0.16 within4 {:.3}/0.92 far {:.3}/0.028 | floor {:.4} off {:.4}",
+                s.median,
+                s.within(hi) - s.within(lo),
+                s.within(hi),
+                1.0 - s.within(0.095),
+                floor,
+                off.norm()
             ))
         })
         .collect::<gpsym::Result<_>>()?;
@@ -205,6 +264,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .collect::<gpsym::Result<_>>()?;
     models.sort_by_key(|m| m.0);
     println!("{} T-LESS models, seed {seed}, set {set}", models.len());
+    if args.iter().any(|a| a == "--flips") {
+        for v in variants(&set) {
+            flip_report(&v, &models, &reference, seed)?;
+        }
+        return Ok(());
+    }
     if args.iter().any(|a| a == "--slip") {
         for v in variants(&set) {
             slip_report(&v, &models, &reference, seed)?;

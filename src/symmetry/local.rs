@@ -2,8 +2,7 @@
 //! that vertex noise and point clouds do not destroy, and the surface noise as the scatter of the
 //! samples about a fitted quadric (issue 9). Lengths are in units of the diameter.
 //!
-//! Entry points: [`pca_normals`] (one normal per query point, over a ball of a given radius, with
-//! its planarity), [`slip_normals`] (the normal the slippage test uses at each probe point) and
+//! Entry points: [`pca_normals`] (one normal per query point, over a ball of a given radius) and
 //! [`quadric_noise`] (the median scatter over a subset of query points).
 
 use crate::so3::kdtree::KdTree;
@@ -63,93 +62,29 @@ fn local_frame(pts: &[Vector3<f64>]) -> Option<(Vector3<f64>, nalgebra::Symmetri
     Some((mean, cov.symmetric_eigen()))
 }
 
-/// The PCA normal of each query point — the least-variance direction of its neighbours within
-/// `radius` (units of d) — with its planarity ratio λ₀/λ₁ (least over middle variance: ≈ 0 on a
-/// plane, ≈ 4σ²/r² with noise σ, ≈ 1 at an edge or corner, where the direction is arbitrary).
-/// A surface of revolution keeps its normals perpendicular to the motion under any such
-/// smoothing (the ball about a point is mirror-symmetric about its meridian plane). A point with
-/// too few neighbours gets the zero vector and ratio ∞.
+/// The PCA normal of each query point: the least-variance direction of its neighbours within
+/// `radius` (units of d). A surface of revolution keeps its normals perpendicular to the motion
+/// under any such smoothing (the ball about a point is mirror-symmetric about its meridian
+/// plane), while noise tilts them the less the more of the surface the ball holds. A point with
+/// too few neighbours gets the zero vector (it never counts as slipping).
 pub(crate) fn pca_normals(
     tree: &KdTree<3>,
     target: &[[f32; 3]],
     queries: &[Vector3<f32>],
     radius: f64,
-) -> Vec<(Vector3<f32>, f64)> {
+) -> Vec<Vector3<f32>> {
     queries
         .par_iter()
         .map_init(Vec::new, |buf, q| {
             neighbours(tree, target, q, radius, buf);
             local_frame(buf)
                 .map(|(_, eig)| {
-                    let mut idx = [0usize, 1, 2];
-                    idx.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
-                    let (l0, l1) = (eig.eigenvalues[idx[0]].max(0.0), eig.eigenvalues[idx[1]]);
-                    let ratio = if l1 > 0.0 { l0 / l1 } else { f64::INFINITY };
-                    (eig.eigenvectors.column(idx[0]).into_owned().cast::<f32>(), ratio)
+                    let imin = eig.eigenvalues.imin();
+                    eig.eigenvectors.column(imin).into_owned().cast::<f32>()
                 })
-                .unwrap_or((Vector3::zeros(), f64::INFINITY))
+                .unwrap_or_else(Vector3::zeros)
         })
         .collect()
-}
-
-/// PCA normals with a planarity ratio above this are unknown: the neighbourhood holds an edge,
-/// a corner or noise comparable to its radius.
-pub(crate) const MAX_PLANARITY_RATIO: f64 = 0.1;
-
-/// A face normal is used where it lies within this angle of the PCA normal (degrees): on a clean
-/// mesh it is the exact normal, on a noisy one it is off by the noise's tilt.
-const AGREE_DEG: f64 = 5.0;
-
-/// Below this share of agreeing points the faces are noise-tilted throughout, and a point with no
-/// planar PCA neighbourhood gets no normal rather than its face's.
-const MIN_FACE_TRUST: f64 = 0.5;
-
-/// The normal of each probe point for the slippage test (zero = unknown): of the PCA normals
-/// over the two radii, the more planar one (the fine one on clean curved surfaces, the coarse
-/// one under noise), if planar at all; where there are faces, the face normal wherever it agrees
-/// with that PCA normal within [`AGREE_DEG`], and also where PCA gives none unless the faces
-/// agree at fewer than [`MIN_FACE_TRUST`] of the points (noise-tilted faces). Returns the normals
-/// and that share of agreeing points (1 without faces).
-pub(crate) fn slip_normals(
-    face: &[Vector3<f32>],
-    fine: &[(Vector3<f32>, f64)],
-    coarse: &[(Vector3<f32>, f64)],
-) -> (Vec<Vector3<f32>>, f64) {
-    let pca: Vec<Option<Vector3<f32>>> = fine
-        .iter()
-        .zip(coarse)
-        .map(|(f, c)| {
-            let best = if f.1 <= c.1 { f } else { c };
-            (best.1 <= MAX_PLANARITY_RATIO).then_some(best.0)
-        })
-        .collect();
-    if face.len() != pca.len() {
-        let normals = pca.iter().map(|n| n.unwrap_or_else(Vector3::zeros)).collect();
-        return (normals, 1.0);
-    }
-    let cos_agree = AGREE_DEG.to_radians().cos() as f32;
-    let agrees = |f: &Vector3<f32>, p: &Vector3<f32>| f.dot(p).abs() >= cos_agree;
-    let (with_pca, agreeing) = face
-        .iter()
-        .zip(&pca)
-        .filter_map(|(f, p)| p.map(|p| agrees(f, &p)))
-        .fold((0usize, 0usize), |(n, a), ok| (n + 1, a + usize::from(ok)));
-    let trust = if with_pca == 0 {
-        1.0
-    } else {
-        agreeing as f64 / with_pca as f64
-    };
-    let normals = face
-        .iter()
-        .zip(&pca)
-        .map(|(f, p)| match p {
-            Some(p) if agrees(f, p) => *f,
-            Some(p) => *p,
-            None if trust >= MIN_FACE_TRUST => *f,
-            None => Vector3::zeros(),
-        })
-        .collect();
-    (normals, trust)
 }
 
 /// Least-squares scatter (RMS residual, units of d) of `pts` about the quadric height field
@@ -251,8 +186,7 @@ mod tests {
         let pts = sphere(20_000, |_| 0.0);
         let (tree, target) = tree_of(&pts);
         let normals = pca_normals(&tree, &target, &pts[..200], 0.03);
-        for (p, (n, ratio)) in pts.iter().zip(&normals) {
-            assert!(*ratio < 0.01, "planarity {ratio}");
+        for (p, n) in pts.iter().zip(&normals) {
             let cos = (n.dot(p) / p.norm()).abs();
             assert!(cos > 0.9995, "cos {cos}");
         }

@@ -457,6 +457,9 @@ const SCREEN_MAX: f64 = 0.016;
 /// After refinement a line whose truncated mean exceeds this is dropped before the full test.
 const REFINED_MAX: f64 = 0.012;
 const MAX_SEEDS: usize = 6;
+/// The generic angles of a continuous axis must land at least this much (units of d) worse than
+/// the identity before a finite order may beat them ([`Ctx::high_order_beats_generic`]).
+const MIN_GENERIC_EXCESS: f64 = 0.001;
 const REFINE_PROBES: usize = 800;
 const REFINE_CAP: f64 = 0.03;
 
@@ -880,11 +883,18 @@ impl Ctx<'_> {
             }),
         };
         if continuous {
-            return Some(Detection {
-                line,
-                order: None,
-                residual: residual_at(generic[0]),
-            });
+            let generic_excess = generic
+                .iter()
+                .map(|&a| residual_at(a))
+                .fold(f64::INFINITY, f64::min)
+                - self.test.identity_mean();
+            if !self.high_order_beats_generic(&line, generic_excess) {
+                return Some(Detection {
+                    line,
+                    order: None,
+                    residual: residual_at(generic[0]),
+                });
+            }
         }
         // The orders are independent tests: both cores take part.
         let tested: Vec<(u32, Option<f64>)> = (2..=max)
@@ -943,6 +953,26 @@ impl Ctx<'_> {
             }
         }
         None
+    }
+
+    /// True when an order above ρ lands clearly better than the generic angles on a line that
+    /// passed the continuous test: an n-gon pyramid or prism whose corners the slippage test
+    /// misses where it reads PCA normals (noisy meshes, point clouds: smoothing hides the
+    /// corners near the edges). Its residual must exceed the identity's by at most half of what
+    /// the generic angles' best does, and that by at least [`MIN_GENERIC_EXCESS`] (a surface of
+    /// revolution lands equally well at every angle, noise included). Above ρ an order counts as
+    /// continuous, so this changes the reported order, never the category.
+    fn high_order_beats_generic(&self, line: &AxisLine, generic_excess: f64) -> bool {
+        if generic_excess < MIN_GENERIC_EXCESS || self.opts.rho >= self.opts.max_order {
+            return false;
+        }
+        let identity = self.test.identity_mean();
+        (self.opts.rho + 1..=self.opts.max_order)
+            .into_par_iter()
+            .any(|n| {
+                self.pass_stats(&Self::rot(line, TAU / n as f64), &line.offset)
+                    .is_some_and(|s| s.mean - identity <= 0.5 * generic_excess)
+            })
     }
 
     fn assemble(

@@ -6,7 +6,7 @@
 //! the object's diameter, so every threshold is relative to the object (docs/symmetry-test.md).
 //! A point cloud is split into target and probe instead (its points are all the samples there
 //! are). The probe also carries normals for the slippage test (face normals where there are
-//! faces, and PCA normals at two scales) and the surface-noise estimate.
+//! faces, and PCA normals at three scales) and the surface-noise estimate.
 //!
 //! Entry points: [`SymmetryTest::new`], [`SymmetryTest::stats`] / [`SymmetryTest::distances`]
 //! (the moved probe's distances), [`SymmetryTest::slip_shares`] (slippage), [`stats_of`].
@@ -31,14 +31,11 @@ pub struct SymmetryTest {
     probe: Vec<Vector3<f32>>,
     /// Face normals of the probe points (empty for point clouds).
     probe_normals: Vec<Vector3<f32>>,
-    /// The more planar of the PCA normals over [`FINE_RADIUS`] and [`COARSE_RADIUS`] (zero
-    /// where neither neighbourhood is planar; [`super::local::pca_normals`]).
-    pca_normals: Vec<Vector3<f32>>,
-    /// The normals of the slippage test ([`super::local::slip_normals`]; zero = unknown).
-    slip_normals: Vec<Vector3<f32>>,
-    /// Share of the probe points whose face normal agrees with the PCA normal (1 for a cloud):
-    /// low when vertex noise tilts the faces.
-    pub face_trust: f64,
+    /// PCA normals of the probe points over [`PCA_RADII`] ([`super::local::pca_normals`]).
+    pca_normals: [Vec<Vector3<f32>>; 3],
+    /// Median angle (degrees) between a probe point's face normal and its fine PCA normal: ≈ 0
+    /// on a clean mesh, the noise's tilt on a noisy one (0 for a point cloud).
+    pub face_roughness_deg: f64,
     /// 95th percentile of the unmoved probe's nearest-target distances (units of d): how far
     /// apart the target samples are (a coarse point cloud's spacing), the least tolerance a
     /// moved probe point can be held to.
@@ -216,10 +213,9 @@ impl SymmetryTest {
                 .collect(),
         );
         let grid = NearGrid::new(&target_pts, GRID_CELL);
-        let fine = local::pca_normals(&tree, &target_pts, &probe, FINE_RADIUS);
-        let coarse = local::pca_normals(&tree, &target_pts, &probe, COARSE_RADIUS);
-        let (slip_normals, face_trust) = local::slip_normals(&probe_normals, &fine, &coarse);
-        let (no_faces, _) = local::slip_normals(&[], &fine, &coarse);
+        let pca_normals =
+            PCA_RADII.map(|r| local::pca_normals(&tree, &target_pts, &probe, r));
+        let face_roughness_deg = median_angle_deg(&probe_normals, &pca_normals[0]);
         let surface_noise = local::quadric_noise(&tree, &target_pts, &probe, FINE_RADIUS);
         let mut test = SymmetryTest {
             center,
@@ -229,9 +225,8 @@ impl SymmetryTest {
             target: target_pts,
             probe,
             probe_normals,
-            pca_normals: no_faces,
-            slip_normals,
-            face_trust,
+            pca_normals,
+            face_roughness_deg,
             spacing_floor: 0.0,
             noise_floor: 0.0,
             identity_mean: 0.0,
@@ -326,55 +321,69 @@ impl SymmetryTest {
     /// `axis`: the share of probe points whose surface normal has a tangential component
     /// |n · t| > sin(`angle_rad`), t the unit direction of motion under the rotation. A surface of
     /// revolution has none (its normals are perpendicular to the motion; Gelfand & Guibas' slippage).
-    /// Points within 1 % of d of the axis are skipped. See [`SlipShares`] for the normals.
+    /// Points within 1 % of d of the axis are skipped. A point counts as slipping only where
+    /// every normal estimate slips ([`SlipShares::used`]): vertex noise tilts face normals and
+    /// the fine PCA ones at random, a discrete object's facets lean under all of them.
     pub fn slip_shares(
         &self,
         axis: &Vector3<f64>,
         offset: &Vector3<f64>,
         angle_rad: f64,
     ) -> Option<SlipShares> {
-        if self.probe.is_empty() || self.slip_normals.len() != self.probe.len() {
+        if self.probe.is_empty() {
             return None;
         }
         let e = axis.cast::<f32>();
         let o = offset.cast::<f32>();
         let limit = angle_rad.sin() as f32;
-        let share = |normals: &[Vector3<f32>]| -> Option<f64> {
-            if normals.len() != self.probe.len() {
+        // The share of points where every normal set (of those with one normal per point) slips.
+        let all_slip = |sets: &[&[Vector3<f32>]]| -> Option<f64> {
+            let sets: Vec<&[Vector3<f32>]> = sets
+                .iter()
+                .copied()
+                .filter(|s| s.len() == self.probe.len())
+                .collect();
+            if sets.is_empty() {
                 return None;
             }
             let (mut total, mut slipping) = (0usize, 0usize);
-            for (p, n) in self.probe.iter().zip(normals) {
+            for (i, p) in self.probe.iter().enumerate() {
                 let t = e.cross(&(p - o));
                 let tn = t.norm();
-                // Near the axis the motion is too small to tell; a zero normal is unknown.
-                if tn < 0.01 || n.norm_squared() < 0.5 {
+                if tn < 0.01 {
                     continue;
                 }
                 total += 1;
-                slipping += usize::from((n.dot(&t) / tn).abs() > limit);
+                let slips = |s: &&[Vector3<f32>]| (s[i].dot(&t) / tn).abs() > limit;
+                slipping += usize::from(sets.iter().all(slips));
             }
-            Some(if total == 0 {
-                0.0
-            } else {
-                slipping as f64 / total as f64
-            })
+            Some(slipping as f64 / total.max(1) as f64)
         };
+        let face: &[Vector3<f32>] = &self.probe_normals;
+        let [fine, coarse, wide] = &self.pca_normals;
         Some(SlipShares {
-            face: share(&self.probe_normals),
-            pca: share(&self.pca_normals).unwrap_or(0.0),
-            used: share(&self.slip_normals).unwrap_or(0.0),
+            face: all_slip(&[face]).filter(|_| !face.is_empty()),
+            pca: all_slip(&[fine, coarse, wide]).unwrap_or(0.0),
+            used: all_slip(&[face, fine, coarse, wide]).unwrap_or(0.0),
         })
     }
 
-    /// The slippage statistic the continuous-axis decision uses: [`SlipShares::used`].
+    /// The slippage statistic the continuous-axis decision uses: the face normals' share on a
+    /// mesh whose faces are smooth (face roughness below [`MAX_FACE_ROUGHNESS_DEG`]: the exact
+    /// normals), else [`SlipShares::used`] (noise-tilted faces) or, for a point cloud,
+    /// [`SlipShares::pca`].
     pub fn slip_share(
         &self,
         axis: &Vector3<f64>,
         offset: &Vector3<f64>,
         angle_rad: f64,
     ) -> Option<f64> {
-        self.slip_shares(axis, offset, angle_rad).map(|s| s.used)
+        let s = self.slip_shares(axis, offset, angle_rad)?;
+        Some(match s.face {
+            Some(face) if self.face_roughness_deg < MAX_FACE_ROUGHNESS_DEG => face,
+            Some(_) => s.used,
+            None => s.pca,
+        })
     }
 
     /// Full distance statistics for a rotation about the line through `center + offset`.
@@ -384,24 +393,46 @@ impl SymmetryTest {
     }
 }
 
-/// Radius (units of d) of the fine PCA normals and of the surface-noise quadrics: small enough
-/// for T-LESS's features, large enough to average 0.5 % d noise to a few degrees.
+/// Radius (units of d) of the surface-noise quadrics, and the smallest of [`PCA_RADII`]: small
+/// enough for T-LESS's features, large enough to hold a few dozen target samples.
 pub const FINE_RADIUS: f64 = 0.015;
 
-/// Radius (units of d) of the coarse PCA normals: noise of 0.5 % d tilts them by ≈ 1°.
-pub const COARSE_RADIUS: f64 = 0.04;
+/// Radii (units of d) of the PCA normals of the slippage test: noise of 0.3–0.5 % d tilts the
+/// fine ones by several degrees, the wide ones by about one.
+pub const PCA_RADII: [f64; 3] = [FINE_RADIUS, 0.04, 0.08];
+
+/// Faces rougher than this (the median angle between face and fine PCA normals, degrees) are
+/// taken to be noise-tilted: T-LESS's clean meshes ≲ 2°, with 0.3 mm vertex noise ≳ 10°.
+pub const MAX_FACE_ROUGHNESS_DEG: f64 = 5.0;
+
+/// Median angle (degrees) between paired unit normals, sign ignored, zero normals skipped; 0 when
+/// the lists differ in length or hold no pair.
+fn median_angle_deg(a: &[Vector3<f32>], b: &[Vector3<f32>]) -> f64 {
+    if a.len() != b.len() {
+        return 0.0;
+    }
+    let mut angles: Vec<f64> = a
+        .iter()
+        .zip(b)
+        .filter(|(x, y)| x.norm_squared() > 0.5 && y.norm_squared() > 0.5)
+        .map(|(x, y)| (x.dot(y).abs().min(1.0) as f64).acos().to_degrees())
+        .collect();
+    if angles.is_empty() {
+        return 0.0;
+    }
+    angles.sort_by(f64::total_cmp);
+    angles[angles.len() / 2]
+}
 
 /// Shares of the probe points that slip under a continuous rotation
-/// ([`SymmetryTest::slip_shares`]), by the normals used: the face normals alone (meshes only),
-/// the PCA normals alone, and the normals the decision uses ([`super::local::slip_normals`]:
-/// face normals where they agree with PCA, PCA normals where noise tilts the faces).
+/// ([`SymmetryTest::slip_shares`]), by the normals used.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct SlipShares {
-    /// Face normals (`None` for a point cloud).
+    /// Face normals alone (`None` for a point cloud).
     pub face: Option<f64>,
-    /// PCA normals (the more planar of the two radii).
+    /// Points where the PCA normals over every radius of [`PCA_RADII`] slip.
     pub pca: f64,
-    /// The normals the decision uses.
+    /// Points where every normal (face and PCA) slips: the statistic of the decision.
     pub used: f64,
 }
 
