@@ -52,7 +52,10 @@ fn noise_pct(pct: f64) -> Variant {
         name: format!("vertex noise {pct} % of d"),
         make: Box::new(move |m, seed| {
             let sigma = pct / 100.0 * m.diameter();
-            Ok((perturb::with_vertex_noise(m, sigma, seed), Isometry3::identity()))
+            Ok((
+                perturb::with_vertex_noise(m, sigma, seed),
+                Isometry3::identity(),
+            ))
         }),
         unit: None,
     }
@@ -68,7 +71,10 @@ fn in_unit(name: &str, unit: Unit, sigma_mm: f64) -> Variant {
             } else {
                 m.clone()
             };
-            Ok((perturb::scaled(&noisy, 1.0 / unit.to_mm()), Isometry3::identity()))
+            Ok((
+                perturb::scaled(&noisy, 1.0 / unit.to_mm()),
+                Isometry3::identity(),
+            ))
         }),
         unit: Some(unit),
     }

@@ -470,7 +470,10 @@ mod tests {
         assert!(one(moved.clone(), info(&[g_moved], &[])).agrees);
         assert!(!one(moved, info(&[g], &[])).agrees);
         // The matrix maps moved points as the symmetry maps the original ones.
-        let m = info(&[g], &[]).transformed(&pose).symmetries_discrete.unwrap_or_default();
+        let m = info(&[g], &[])
+            .transformed(&pose)
+            .symmetries_discrete
+            .unwrap_or_default();
         let s = nalgebra::Matrix4::from_row_slice(&m[0]);
         let x = nalgebra::Point3::new(1.0, 2.0, 3.0);
         let expected = pose * (g * x);

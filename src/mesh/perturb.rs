@@ -119,7 +119,7 @@ pub fn point_cloud(mesh: &Mesh, n: usize, sigma: f64, seed: u64) -> Result<Mesh>
         )));
     }
     let samples = mesh.sample_surface(n, seed);
-    let mut rng = Pcg64Mcg::seed_from_u64(seed ^ 0x6e6f_6973_65);
+    let mut rng = Pcg64Mcg::seed_from_u64(seed ^ 0x006e_6f69_7365);
     let vertices = samples
         .points
         .iter()
@@ -218,7 +218,10 @@ fn cluster(mesh: &Mesh, h: f64) -> Mesh {
         let Some(nrm) = cross.try_normalize(0.0) else {
             continue;
         };
-        let (nn, off) = (nrm * nrm.transpose() * area, nrm * (nrm.dot(&p.coords) * area));
+        let (nn, off) = (
+            nrm * nrm.transpose() * area,
+            nrm * (nrm.dot(&p.coords) * area),
+        );
         for &i in f {
             let c = id_of_vertex[i as usize] as usize;
             a[c] += nn;
@@ -256,7 +259,12 @@ fn cluster(mesh: &Mesh, h: f64) -> Mesh {
 /// The point minimising xᵀA x − 2 bᵀx (the planes' squared distances) nearest `mean`: a
 /// pseudo-inverse that leaves directions with little plane support at the mean, kept within
 /// one cell size `h` of the mean.
-fn plane_fit_point(a: &Matrix3<f64>, b: &Vector3<f64>, mean: &Vector3<f64>, h: f64) -> Vector3<f64> {
+fn plane_fit_point(
+    a: &Matrix3<f64>,
+    b: &Vector3<f64>,
+    mean: &Vector3<f64>,
+    h: f64,
+) -> Vector3<f64> {
     let eig = a.symmetric_eigen();
     let top = eig.eigenvalues.amax();
     if !(top.is_finite() && top > 0.0) {

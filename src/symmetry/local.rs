@@ -49,7 +49,9 @@ fn neighbours(
 }
 
 /// Mean and the eigen-decomposition of the covariance of `pts` (`None` for fewer than 3).
-fn local_frame(pts: &[Vector3<f64>]) -> Option<(Vector3<f64>, nalgebra::SymmetricEigen<f64, nalgebra::U3>)> {
+fn local_frame(
+    pts: &[Vector3<f64>],
+) -> Option<(Vector3<f64>, nalgebra::SymmetricEigen<f64, nalgebra::U3>)> {
     if pts.len() < 3 {
         return None;
     }
@@ -199,7 +201,13 @@ mod tests {
         let n0 = quadric_noise(&tree, &target, &clean, 0.03);
         assert!(n0 < 1e-4, "clean {n0}");
         // Deterministic ±0.004 "noise" (a hash of the index): RMS 0.004.
-        let noisy = sphere(20_000, |i| if (i * 2_654_435_761) % 7 < 3 { 0.004 } else { -0.004 });
+        let noisy = sphere(20_000, |i| {
+            if (i * 2_654_435_761) % 7 < 3 {
+                0.004
+            } else {
+                -0.004
+            }
+        });
         let (tree, target) = tree_of(&noisy);
         let n1 = quadric_noise(&tree, &target, &noisy, 0.03);
         assert!((0.003..0.005).contains(&n1), "noisy {n1}");

@@ -337,7 +337,9 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
     // (every mesh's 100 000 samples) it would change nothing — the band starts at 1 % anyway,
     // and twice the noise floor (≈ the p95 spacing) exceeds half of it —, so it is left out and
     // the reported floor stays exactly scale-free.
-    let spacing = Some(test.spacing_floor).filter(|&s| s > 0.01).unwrap_or(0.0);
+    let spacing = Some(test.spacing_floor)
+        .filter(|&s| s > 0.01)
+        .unwrap_or(0.0);
     let abs_floor = tolerance_floor(opts, diameter, test.surface_noise)?.max(spacing);
     let raise = screen_raise(&test, mesh.is_point_cloud());
     let ctx = Ctx {

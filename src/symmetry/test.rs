@@ -213,8 +213,7 @@ impl SymmetryTest {
                 .collect(),
         );
         let grid = NearGrid::new(&target_pts, GRID_CELL);
-        let pca_normals =
-            PCA_RADII.map(|r| local::pca_normals(&tree, &target_pts, &probe, r));
+        let pca_normals = PCA_RADII.map(|r| local::pca_normals(&tree, &target_pts, &probe, r));
         let face_roughness_deg = median_angle_deg(&probe_normals, &pca_normals[0]);
         let surface_noise = local::quadric_noise(&tree, &target_pts, &probe, FINE_RADIUS);
         let mut test = SymmetryTest {
@@ -236,7 +235,11 @@ impl SymmetryTest {
         let s0 = stats_of(&mut d0);
         test.noise_floor = s0.median;
         test.identity_mean = s0.mean;
-        test.spacing_floor = s0.sorted.get((s0.sorted.len() * 95) / 100).copied().unwrap_or(0.0);
+        test.spacing_floor = s0
+            .sorted
+            .get((s0.sorted.len() * 95) / 100)
+            .copied()
+            .unwrap_or(0.0);
         test
     }
 
@@ -449,7 +452,7 @@ fn split_cloud(
     seed: u64,
 ) -> (Vec<Point3<f64>>, Vec<Point3<f64>>) {
     use rand::{Rng, SeedableRng};
-    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed ^ 0x636c_6f75_64);
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed ^ 0x0063_6c6f_7564);
     let mut pts = mesh.vertices.clone();
     let n = pts.len();
     let n_probe = (n / CLOUD_PROBE_SHARE).clamp(1, n_probe.max(1)).min(n);
@@ -461,7 +464,11 @@ fn split_cloud(
     }
     pts.truncate(keep);
     let target = pts.split_off(n_probe);
-    let target = if target.is_empty() { pts.clone() } else { target };
+    let target = if target.is_empty() {
+        pts.clone()
+    } else {
+        target
+    };
     (target, pts)
 }
 

@@ -9,8 +9,8 @@ use crate::common;
 use gpsym::bop::{compare, object_id, ModelsInfo};
 use gpsym::mesh::perturb::{self, Perturbation};
 use gpsym::mesh::{find_meshes, shapes, Mesh};
-use gpsym::symmetry::{analyze, AnalysisOptions, Category};
 use gpsym::report::{analyze_mesh, Analysed, ReportOptions, Unit};
+use gpsym::symmetry::{analyze, AnalysisOptions, Category};
 use rayon::prelude::*;
 use std::sync::OnceLock;
 
