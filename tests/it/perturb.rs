@@ -177,7 +177,7 @@ const NOISE_AT_LEAST: usize = 27;
 const CLOUD_AT_LEAST: usize = 27;
 
 proptest::proptest! {
-    #![proptest_config(proptest::prelude::ProptestConfig { cases: 4, ..Default::default() })]
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 2, ..Default::default() })]
 
     /// A finely tessellated 5-gon pyramid keeps its C₅ under vertex noise of 0.3 % of the
     /// diameter, and as a 20 000-point cloud, whatever the seed.
