@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The paper's loss ablation at CPU scale (docs/training.md): XYZNet trained on synthetic data
 # with the A(M)GPD loss, the ADD-S loss and the certified loss ($LOSSES), same data, budget and
-# seed, each evaluated on held-out synthetic images. Two datasets: T-LESS obj 5 (2-fold) + obj 27 (4-fold), and the
-# YCB-V bowl (continuous axis). Writes OUT/{data,runs,eval}/ and OUT/table.md.
+# seed, each evaluated on held-out synthetic images. Two datasets: T-LESS obj 5 (2-fold) + obj 27
+# (4-fold), and the YCB-V bowl (continuous axis). Writes OUT/{data,runs,eval}/ and OUT/table.md.
 #
 #   scripts/ablation.sh [OUT]    (default target/ablation; STEPS=… WIDTH=… RES=… BATCH=… to resize,
 #                                 GPSYM=path/to/gpsym to use an existing build)
