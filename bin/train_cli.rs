@@ -210,10 +210,11 @@ mod imp {
         }
     }
 
-    /// "MGPD (paper_gp)" or "GSD (group_distance; paper_gp rejected: 3 incorrect minima)".
-    fn certified_name(o: &gpsym::train::ObjectModel, kind: LossKind) -> String {
+    /// "MGPD (paper_gp)" or "GSD (group_distance; paper_gp rejected: 3 incorrect minima)"; an
+    /// object without a certificate trains with GSD (`LossKind::for_targets`).
+    fn certified_name(o: &gpsym::train::ObjectModel) -> String {
         let Some(c) = &o.certificate else {
-            return kind.name().to_string();
+            return "GSD (no certificate)".to_string();
         };
         let rejected: Vec<String> = c
             .rejected
@@ -273,12 +274,7 @@ mod imp {
             let objects = ObjectSet::analyze(&wanted, 1000, certify)?;
             if certify.is_some() {
                 for o in &objects.objects {
-                    let kind = o.certified_loss().unwrap_or(LossKind::Gsd);
-                    eprintln!(
-                        "object {}: certified loss {}",
-                        o.obj_id,
-                        certified_name(o, kind)
-                    );
+                    eprintln!("object {}: certified loss {}", o.obj_id, certified_name(o));
                 }
             }
             objects
