@@ -3,7 +3,7 @@
 //!
 //! Entry points: [`study_objects`] (the whole study: > 300 objects, each with the group it is
 //! built with), [`family_representatives`] (one object per family, for CI), and the
-//! generators: [`propeller`], [`studded_disc`], [`bipyramid`], [`twisted_prism`],
+//! generators: [`propeller`], [`studded_disc`], [`gear`], [`fluted_column`], [`extrude`], [`bipyramid`], [`twisted_prism`],
 //! [`tetrahedron`], [`octahedron`], [`icosahedron`], [`dodecahedron`], [`decorated`],
 //! [`revolve`] (cones, bowls, cups, cylinders, capsules), [`random_boxes`]. Pyramids, prisms
 //! and boxes come from [`shapes`](super::shapes). Sizes are tens of millimetres, so the unit
@@ -210,6 +210,85 @@ pub fn studded_disc(studs: u32, radius: f64, thickness: f64, stud_radius: f64) -
         parts.push(moved(&stud, turn, centre));
     }
     merge(&format!("disc{studs}_r{radius}_s{stud_radius}"), parts)
+}
+
+/// A prism over a closed outline in the xy plane, star-shaped about the origin: side walls
+/// of height `height` centred on z = 0, and both caps fanned from the axis.
+pub fn extrude(name: &str, outline: &[(f64, f64)], height: f64) -> Mesh {
+    let n = outline.len() as u32;
+    let h = height / 2.0;
+    let mut v: Vec<Point3<f64>> = Vec::with_capacity(2 * outline.len() + 2);
+    for &(x, y) in outline {
+        v.push(Point3::new(x, y, -h));
+        v.push(Point3::new(x, y, h));
+    }
+    let (bottom, top) = (2 * n, 2 * n + 1);
+    v.push(Point3::new(0.0, 0.0, -h));
+    v.push(Point3::new(0.0, 0.0, h));
+    let mut f = Vec::with_capacity(4 * outline.len());
+    for k in 0..n {
+        let k1 = (k + 1) % n;
+        let (b0, t0, b1, t1) = (2 * k, 2 * k + 1, 2 * k1, 2 * k1 + 1);
+        f.extend([[b0, b1, t1], [b0, t1, t0], [bottom, b1, b0], [top, t0, t1]]);
+    }
+    outward(mesh(name, v, f))
+}
+
+/// The outline `r(θ)` of a closed curve about the origin, `steps` points per period of
+/// `periods` periods; `radius_at(u)` gives the radius at the fraction `u ∈ [0, 1)` of a period.
+fn periodic_outline(periods: u32, steps: u32, radius_at: impl Fn(f64) -> f64) -> Vec<(f64, f64)> {
+    let total = periods * steps;
+    (0..total)
+        .map(|i| {
+            let u = (i % steps) as f64 / steps as f64;
+            let a = TAU * i as f64 / total as f64;
+            let r = radius_at(u);
+            (r * a.cos(), r * a.sin())
+        })
+        .collect()
+}
+
+/// A spur gear: `teeth` trapezoidal teeth of height `tooth_depth` on a disc of tip radius
+/// `radius`, `thickness` thick (D_teeth). With `hub`, a round boss of half the radius on one
+/// face removes the flips (C_teeth), as on most real gears.
+pub fn gear(teeth: u32, radius: f64, tooth_depth: f64, thickness: f64, hub: bool) -> Mesh {
+    let root = radius - tooth_depth;
+    // Per tooth: root land, rising flank, tip land, falling flank (symmetric about the tooth's
+    // centre line, so the plain gear has the flips of D_n).
+    let profile = |u: f64| -> f64 {
+        let ramp = |t: f64| root + (radius - root) * t;
+        match u {
+            u if u < 0.3 => root,
+            u if u < 0.45 => ramp((u - 0.3) / 0.15),
+            u if u < 0.85 => radius,
+            u => ramp(1.0 - (u - 0.85) / 0.15),
+        }
+    };
+    let name = format!(
+        "gear{teeth}_r{radius}_d{tooth_depth}{}",
+        if hub { "_hub" } else { "" }
+    );
+    let body = extrude(&name, &periodic_outline(teeth, 20, profile), thickness);
+    if !hub {
+        return body;
+    }
+    let boss = moved(
+        &prism(48, 0.5 * radius, 0.8 * thickness),
+        UnitQuaternion::identity(),
+        Vector3::new(0.0, 0.0, 0.9 * thickness),
+    );
+    merge(&name, vec![body, boss])
+}
+
+/// A fluted column: a cylinder of radius `radius` and height `height` with `flutes` rounded
+/// grooves of depth `flute_depth` along its length (D_flutes).
+pub fn fluted_column(flutes: u32, radius: f64, flute_depth: f64, height: f64) -> Mesh {
+    let profile = |u: f64| radius - flute_depth * (0.5 - 0.5 * (TAU * u).cos()).powi(2);
+    extrude(
+        &format!("column{flutes}_r{radius}_d{flute_depth}_h{height}"),
+        &periodic_outline(flutes, 16, profile),
+        height,
+    )
 }
 
 /// A regular n-gon bipyramid: ring of circumradius `radius` at z = 0, apices at ±`half_height`

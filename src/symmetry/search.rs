@@ -459,8 +459,8 @@ const SCREEN_MAX: f64 = 0.016;
 /// After refinement a line whose truncated mean exceeds this is dropped before the full test.
 const REFINED_MAX: f64 = 0.012;
 const MAX_SEEDS: usize = 6;
-/// The generic angles of a continuous axis must land at least this much (units of d) worse than
-/// the identity before a finite order may beat them ([`Ctx::high_order_beats_generic`]).
+/// The half step π/n of a continuous axis must land at least this much (units of d) worse than
+/// the identity before the order n may beat it ([`Ctx::high_order_beating_half_step`]).
 const MIN_GENERIC_EXCESS: f64 = 0.001;
 const REFINE_PROBES: usize = 800;
 const REFINE_CAP: f64 = 0.03;
@@ -722,10 +722,29 @@ impl Ctx<'_> {
             dir,
             offset: Vector3::zeros(),
         };
-        let mut angle_set = self.refinement_angles(&start);
-        let seed_angle = TAU / screen_order.max(2) as f64;
-        if !angle_set.iter().any(|a| (a - seed_angle).abs() < 1e-9) {
-            angle_set.push(seed_angle);
+        let screen_order = screen_order.max(2);
+        // Only the turns that belong to the screened order's group: the loose screen passes a
+        // half turn of a 13-flute column, and refining on it tilted the axis 0.33°.
+        let mut angle_set: Vec<f64> = self
+            .refinement_angles(&start)
+            .into_iter()
+            .filter(|&a| {
+                let m = (TAU / a).round() as u32;
+                m >= 2 && screen_order.is_multiple_of(m)
+            })
+            .collect();
+        let seed_angle = TAU / screen_order as f64;
+        // Without a quarter, third or half turn, refine on the screened order's own large
+        // turns: its generator alone moves the surface too little to hold the direction.
+        let candidate_turns = if angle_set.iter().any(|&a| a >= TAU / 4.0 - 1e-9) {
+            vec![seed_angle]
+        } else {
+            large_turns(screen_order)
+        };
+        for a in candidate_turns {
+            if !angle_set.iter().any(|b| (a - b).abs() < 1e-9) {
+                angle_set.push(a);
+            }
         }
         // A seed that only passed at a small angle (order > 6) is refined on that angle alone.
         // Cheap gate: the seed must improve to a plausible score on a small probe set first.
@@ -752,12 +771,47 @@ impl Ctx<'_> {
         };
         if score <= self.refined_max {
             if let Some(d) = self.decide_order(line) {
-                return Some(d);
+                return Some(self.refine_on_large_turns(d, &angle_set));
             }
         }
         // The centroid can sit off the axis (asymmetric features shift the mass): move the line.
         let line = self.move_line(line, &angle_set);
         self.decide_order(line)
+            .map(|d| self.refine_on_large_turns(d, &angle_set))
+    }
+
+    /// A line refined on a small angle only (an order above 4 found by screening at 2π/n) is
+    /// refined again, once its order n is known, on the rotations of C_n nearest to a half, a
+    /// third and a quarter turn, and its order decided again: a small rotation moves the surface
+    /// too little to hold the direction (a noisy 13-flute column's axis tilted 0.33° on 2π/13,
+    /// and the group closure then rejected it). The new line replaces the old one when it
+    /// keeps the order.
+    fn refine_on_large_turns(&self, d: Detection, refined_on: &[f64]) -> Detection {
+        let Some(n) = d.order else { return d };
+        let turns = large_turns(n);
+        if turns
+            .iter()
+            .all(|t| refined_on.iter().any(|a| (a - t).abs() < 1e-9))
+        {
+            return d;
+        }
+        let (line, _) = refine_line(
+            self.test,
+            d.line,
+            &turns,
+            false,
+            REFINE_PROBES,
+            REFINE_CAP,
+            0.003,
+        );
+        let line = AxisLine {
+            dir: canonical(line.dir),
+            offset: line.offset,
+        };
+        match self.decide_order(line) {
+            Some(better) if better.order == d.order => better,
+            _ => d,
+        }
     }
 
     /// Moves the axis line to where the rotated surface lands best: ICP-style offset updates
@@ -794,11 +848,14 @@ impl Ctx<'_> {
         }
     }
 
-    /// Final refinement of a lone axis: the line may move off the centroid.
+    /// Final refinement of a lone axis: the line may move off the centroid. A finite order n
+    /// refines on its rotations nearest to a half, a third and a quarter turn: the generator
+    /// 2π/n of a high order moves the surface too little to hold the direction (a 21-tooth
+    /// gear's axis tilted 0.3° on 2π/21 and then passed only as 3-fold).
     fn refine_offset(&self, d: Detection) -> Option<Detection> {
         let angles = match d.order {
             None => vec![PI, TAU / 3.0, 1.0],
-            Some(n) => vec![TAU / n as f64],
+            Some(n) => large_turns(n),
         };
         let line = self.move_line(d.line, &angles);
         self.decide_order(line).or(Some(d))
@@ -832,19 +889,82 @@ impl Ctx<'_> {
             .unwrap_or_default()
     }
 
-    /// The order of a refined line: the passing orders, the continuous test, and closure (every
-    /// power of the generator must pass).
+    /// The order of a refined line: the continuous test, then the passing orders and closure
+    /// (every power of the generator must pass).
     fn decide_order(&self, line: AxisLine) -> Option<Detection> {
-        let max = self.opts.max_order;
         let crit = &self.opts.criteria;
         if line.offset.norm() > crit.max_axis_offset {
             return None;
         }
+        // Continuous first: a surface of revolution (slippage) that also lands on itself at
+        // generic angles. Without normals (no probe point has neighbours enough for PCA) every
+        // generic angle must pass the strict test.
+        let generic = self.generic_angles();
+        let slip = self
+            .test
+            .slip_share(&line.dir, &line.offset, crit.slip_angle_deg.to_radians());
+        let continuous = match slip {
+            Some(slip) => {
+                slip <= crit.max_slip_share
+                    && generic.iter().all(|&a| {
+                        self.continuous_stats(&Self::rot(&line, a), &line.offset)
+                            .is_some()
+                    })
+            }
+            None => generic.iter().all(|&a| {
+                self.pass_stats(&Self::rot(&line, a), &line.offset)
+                    .is_some()
+            }),
+        };
+        if !continuous {
+            return self.decide_finite_order(line, slip.is_none());
+        }
+        let Some(n) = self.high_order_beating_half_step(&line) else {
+            return Some(Detection {
+                line,
+                order: None,
+                residual: self.stats(&Self::rot(&line, generic[0]), &line.offset).mean,
+            });
+        };
+        // The line was refined on small or foreign angles (the generic ones pass): hold its
+        // direction and position with C_n's large turns before the powers of 2π/n are
+        // compared. A point cloud's centroid is itself a sample mean (≈ 0.2 % d off the axis
+        // for 30 000 points), enough to fail the powers of a 23-tooth gear's hub side.
+        let (refined, _) = refine_line(
+            self.test,
+            line,
+            &large_turns(n),
+            true,
+            REFINE_PROBES,
+            REFINE_CAP,
+            0.003,
+        );
+        let refined = AxisLine {
+            dir: canonical(refined.dir),
+            offset: refined.offset,
+        };
+        self.decide_finite_order(refined, slip.is_none())
+            .or_else(|| self.decide_finite_order(line, slip.is_none()))
+    }
+
+    /// The angles at which a continuous axis must land on itself: none of them near a rotation
+    /// of small order.
+    fn generic_angles(&self) -> [f64; 4] {
+        [
+            137.507_764f64.to_radians(),
+            1.0,
+            TAU / (2 * self.opts.max_order + 1) as f64,
+            0.3,
+        ]
+    }
+
+    /// The finite order of a line that is not a surface of revolution: the largest order whose
+    /// every power lands as well as the best one. `no_normals`: the slippage test could not be
+    /// read, and a line that passes every order counts as continuous.
+    fn decide_finite_order(&self, line: AxisLine, no_normals: bool) -> Option<Detection> {
+        let max = self.opts.max_order;
         // Mean residuals by angle (bit pattern), so no rotation of this line is tested twice.
         let memo: std::cell::RefCell<std::collections::HashMap<u64, f64>> = Default::default();
-        let remember = |a: f64, s: &TestStats| {
-            memo.borrow_mut().insert(a.to_bits(), s.mean);
-        };
         let residual_at = |a: f64| -> f64 {
             if a == 0.0 {
                 // Rotating by 0 leaves every probe point exactly where it is.
@@ -857,47 +977,6 @@ impl Ctx<'_> {
             memo.borrow_mut().insert(a.to_bits(), m);
             m
         };
-        // Continuous first: a surface of revolution (slippage) that also lands on itself at
-        // generic angles. Without normals (no probe point has neighbours enough for PCA) every
-        // generic angle must pass the strict test.
-        let generic = [
-            137.507_764f64.to_radians(),
-            1.0,
-            TAU / (2 * max + 1) as f64,
-            0.3,
-        ];
-        let slip = self
-            .test
-            .slip_share(&line.dir, &line.offset, crit.slip_angle_deg.to_radians());
-        let continuous = match slip {
-            Some(slip) => {
-                slip <= crit.max_slip_share
-                    && generic.iter().all(|&a| {
-                        self.continuous_stats(&Self::rot(&line, a), &line.offset)
-                            .map(|s| remember(a, &s))
-                            .is_some()
-                    })
-            }
-            None => generic.iter().all(|&a| {
-                self.pass_stats(&Self::rot(&line, a), &line.offset)
-                    .map(|s| remember(a, &s))
-                    .is_some()
-            }),
-        };
-        if continuous {
-            let generic_excess = generic
-                .iter()
-                .map(|&a| residual_at(a))
-                .fold(f64::INFINITY, f64::min)
-                - self.test.identity_mean();
-            if !self.high_order_beats_generic(&line, generic_excess) {
-                return Some(Detection {
-                    line,
-                    order: None,
-                    residual: residual_at(generic[0]),
-                });
-            }
-        }
         // The orders are independent tests: both cores take part.
         let tested: Vec<(u32, Option<f64>)> = (2..=max)
             .into_par_iter()
@@ -915,11 +994,11 @@ impl Ctx<'_> {
         }
         // Every order up to the search limit passes without a slippage test:
         // continuous for all practical purposes.
-        if slip.is_none() && passing.len() as u32 == max - 1 {
+        if no_normals && passing.len() as u32 == max - 1 {
             return Some(Detection {
                 line,
                 order: None,
-                residual: residual_at(generic[0]),
+                residual: residual_at(self.generic_angles()[0]),
             });
         }
         // On shapes whose surface barely moves under a wrong rotation (a fine pyramid), many
@@ -957,24 +1036,34 @@ impl Ctx<'_> {
         None
     }
 
-    /// True when an order above ρ lands clearly better than the generic angles on a line that
-    /// passed the continuous test: an n-gon pyramid or prism whose corners the slippage test
-    /// misses where it reads PCA normals (noisy meshes, point clouds: smoothing hides the
-    /// corners near the edges). Its residual must exceed the identity's by at most half of what
-    /// the generic angles' best does, and that by at least [`MIN_GENERIC_EXCESS`] (a surface of
-    /// revolution lands equally well at every angle, noise included). Above ρ an order counts as
-    /// continuous, so this changes the reported order, never the category.
-    fn high_order_beats_generic(&self, line: &AxisLine, generic_excess: f64) -> bool {
-        if generic_excess < MIN_GENERIC_EXCESS || self.opts.rho >= self.opts.max_order {
-            return false;
+    /// The largest order n above ρ that lands clearly better than its own half step π/n on a line
+    /// that passed the continuous test: gear teeth, bolt circles and flutes, which cover too
+    /// little of the surface for the slippage test, and n-gon pyramids or prisms whose corners
+    /// the slippage test misses where it reads PCA normals (noisy meshes, point clouds). The
+    /// residual at 2π/n must exceed the identity's by at most half of what π/n does, and that
+    /// by at least [`MIN_GENERIC_EXCESS`]: a surface of revolution lands equally well at every
+    /// angle, noise included. The half step is the angle farthest from every rotation of C_n,
+    /// so no fixed "generic" angle can fall near a multiple of 2π/n (137.5° is 2.5° from 3·45°,
+    /// and hid an 8-tooth gear). Above ρ an order counts as continuous, so this changes the
+    /// reported order, never the category.
+    fn high_order_beating_half_step(&self, line: &AxisLine) -> Option<u32> {
+        if self.opts.rho >= self.opts.max_order {
+            return None;
         }
         let identity = self.test.identity_mean();
         (self.opts.rho + 1..=self.opts.max_order)
             .into_par_iter()
-            .any(|n| {
-                self.pass_stats(&Self::rot(line, TAU / n as f64), &line.offset)
-                    .is_some_and(|s| s.mean - identity <= 0.5 * generic_excess)
+            .filter(|&n| {
+                let half_step = self
+                    .stats(&Self::rot(line, PI / n as f64), &line.offset)
+                    .mean
+                    - identity;
+                half_step >= MIN_GENERIC_EXCESS
+                    && self
+                        .pass_stats(&Self::rot(line, TAU / n as f64), &line.offset)
+                        .is_some_and(|s| s.mean - identity <= 0.5 * half_step)
             })
+            .max()
     }
 
     fn assemble(
@@ -1163,6 +1252,17 @@ impl Ctx<'_> {
             tolerance_floor: self.abs_floor,
         })
     }
+}
+
+/// The rotations of C_n nearest to a half, a third and a quarter turn (angles, radians): the
+/// ones that move the surface most, and so hold an axis direction best in a refinement.
+fn large_turns(n: u32) -> Vec<f64> {
+    let mut steps: Vec<u32> = [2, 3, 4]
+        .iter()
+        .map(|&part| ((n as f64 / part as f64).round() as u32).max(1))
+        .collect();
+    steps.dedup();
+    steps.iter().map(|&k| TAU * k as f64 / n as f64).collect()
 }
 
 fn gcd(a: u32, b: u32) -> u32 {
