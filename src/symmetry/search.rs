@@ -298,6 +298,10 @@ struct Detection {
     line: AxisLine,
     order: Option<u32>,
     residual: f64,
+    /// Continuous only because no finite order's powers all landed on a line where some order
+    /// above ρ beat its half step: a moved line may still resolve the order, so a finite
+    /// detection of the same line replaces this one.
+    provisional: bool,
 }
 
 /// Finds every rotational symmetry of `mesh`, its category and its symmetry set.
@@ -702,8 +706,13 @@ impl Ctx<'_> {
                     .collect::<Vec<_>>(),
             );
         }
-        // Refinement can pull two seeds onto one line: keep the better.
-        out.sort_by(|a, b| a.residual.total_cmp(&b.residual));
+        // Refinement can pull two seeds onto one line: keep the better, and a resolved order
+        // before a provisional continuous one.
+        out.sort_by(|a, b| {
+            a.provisional
+                .cmp(&b.provisional)
+                .then(a.residual.total_cmp(&b.residual))
+        });
         let mut unique: Vec<Detection> = Vec::new();
         for d in out {
             if unique
@@ -723,14 +732,15 @@ impl Ctx<'_> {
             offset: Vector3::zeros(),
         };
         let screen_order = screen_order.max(2);
-        // Only the turns that belong to the screened order's group: the loose screen passes a
-        // half turn of a 13-flute column, and refining on it tilted the axis 0.33°.
+        // A seed screened at an order above 6 (the unique principal axis, screened over every
+        // order) refines only on the turns of its own group: the loose screen passes a half
+        // turn of a 13-flute column, and refining on it tilted the axis 0.33°.
         let mut angle_set: Vec<f64> = self
             .refinement_angles(&start)
             .into_iter()
             .filter(|&a| {
                 let m = (TAU / a).round() as u32;
-                m >= 2 && screen_order.is_multiple_of(m)
+                screen_order <= 6 || (m >= 2 && screen_order.is_multiple_of(m))
             })
             .collect();
         let seed_angle = TAU / screen_order as f64;
@@ -769,15 +779,20 @@ impl Ctx<'_> {
             dir: canonical(line.dir),
             offset: line.offset,
         };
+        let mut provisional = None;
         if score <= self.refined_max {
-            if let Some(d) = self.decide_order(line) {
-                return Some(self.refine_on_large_turns(d, &angle_set));
+            match self.decide_order(line) {
+                Some(d) if d.provisional => provisional = Some(d),
+                Some(d) => return Some(self.refine_on_large_turns(d, &angle_set)),
+                None => {}
             }
         }
         // The centroid can sit off the axis (asymmetric features shift the mass): move the line.
         let line = self.move_line(line, &angle_set);
-        self.decide_order(line)
-            .map(|d| self.refine_on_large_turns(d, &angle_set))
+        match self.decide_order(line) {
+            Some(d) if !d.provisional => Some(self.refine_on_large_turns(d, &angle_set)),
+            moved => provisional.or(moved),
+        }
     }
 
     /// A line refined on a small angle only (an order above 4 found by screening at 2π/n) is
@@ -858,7 +873,10 @@ impl Ctx<'_> {
             Some(n) => large_turns(n),
         };
         let line = self.move_line(d.line, &angles);
-        self.decide_order(line).or(Some(d))
+        match self.decide_order(line) {
+            Some(moved) if !moved.provisional || d.provisional => Some(moved),
+            _ => Some(d),
+        }
     }
 
     /// The angles to refine a line on: the passing ones among 180°, 120°, 90° (large angles
@@ -919,12 +937,14 @@ impl Ctx<'_> {
         if !continuous {
             return self.decide_finite_order(line, slip.is_none());
         }
+        let as_continuous = Detection {
+            line,
+            order: None,
+            residual: self.stats(&Self::rot(&line, generic[0]), &line.offset).mean,
+            provisional: false,
+        };
         let Some(n) = self.high_order_beating_half_step(&line) else {
-            return Some(Detection {
-                line,
-                order: None,
-                residual: self.stats(&Self::rot(&line, generic[0]), &line.offset).mean,
-            });
+            return Some(as_continuous);
         };
         // The line was refined on small or foreign angles (the generic ones pass): hold its
         // direction and position with C_n's large turns before the powers of 2π/n are
@@ -943,8 +963,14 @@ impl Ctx<'_> {
             dir: canonical(refined.dir),
             offset: refined.offset,
         };
+        // No order whose powers all land: the line stays what the continuous test found (a
+        // noisy ribbed body, T-LESS obj 3 at 0.4 mm, was otherwise lost altogether).
         self.decide_finite_order(refined, slip.is_none())
             .or_else(|| self.decide_finite_order(line, slip.is_none()))
+            .or(Some(Detection {
+                provisional: true,
+                ..as_continuous
+            }))
     }
 
     /// The angles at which a continuous axis must land on itself: none of them near a rotation
@@ -999,6 +1025,7 @@ impl Ctx<'_> {
                 line,
                 order: None,
                 residual: residual_at(self.generic_angles()[0]),
+                provisional: false,
             });
         }
         // On shapes whose surface barely moves under a wrong rotation (a fine pyramid), many
@@ -1030,6 +1057,7 @@ impl Ctx<'_> {
                     line,
                     order: Some(n),
                     residual: residual_at(TAU / n as f64),
+                    provisional: false,
                 });
             }
         }
@@ -1206,6 +1234,7 @@ impl Ctx<'_> {
                     },
                     order: a.order,
                     residual: a.residual / diameter,
+                    provisional: false,
                 });
             }
         }

@@ -15,6 +15,7 @@ mod certified;
 #[cfg(all(feature = "cli", feature = "plot"))]
 mod first_hour;
 mod fuzz_parsers;
+mod high_orders;
 mod hostile;
 mod mesh_io;
 mod perturb;
