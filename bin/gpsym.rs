@@ -257,6 +257,15 @@ struct AnalysisArgs {
     /// relative to the object or estimated from its surface.
     #[arg(long, value_parser = non_negative_f64)]
     abs_tolerance_mm: Option<f64>,
+    /// Loosen (> 1) or tighten (< 1) every criterion of the symmetry test together: each bound
+    /// on a distance or a share of the surface is multiplied by this (docs/symmetry-test.md).
+    #[arg(long, default_value_t = 1.0, value_parser = tolerance_arg)]
+    tolerance: f64,
+    /// Explain each decision: print (and put in the JSON as `symmetry_evidence` and
+    /// `near_symmetries`) the checks of every accepted axis and of the rejected candidates
+    /// closest to passing, with each criterion's value, bound and margin.
+    #[arg(long)]
+    explain: bool,
     /// The tolerance floor is at least this × the surface noise estimated from the mesh.
     #[arg(long, default_value_t = 4.0, value_parser = non_negative_f64)]
     noise_factor: f64,
@@ -1187,6 +1196,17 @@ fn non_negative_f64(s: &str) -> std::result::Result<f64, String> {
     }
 }
 
+/// `--tolerance`: a scale of the criteria, 0.1…10.
+fn tolerance_arg(s: &str) -> std::result::Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if (0.1..=10.0).contains(&x) => Ok(x),
+        Ok(_) => Err(format!(
+            "{s} is not in 0.1…10 (1 = the calibrated criteria)"
+        )),
+        Err(e) => Err(format!("{s}: {e}")),
+    }
+}
+
 fn report_options(a: &AnalysisArgs, meshes: &[Mesh]) -> ReportOptions {
     let style = gp_style(a.gp_style);
     let radius = match (style, a.gp_radius) {
@@ -1208,6 +1228,7 @@ fn report_options(a: &AnalysisArgs, meshes: &[Mesh]) -> ReportOptions {
             noise_factor: a.noise_factor,
             abs_floor_mm: a.abs_tolerance_mm,
             mm_per_unit: a.unit.map(Unit::to_mm),
+            criteria: gpsym::symmetry::SymmetryCriteria::default().scaled(a.tolerance),
             ..AnalysisOptions::default()
         },
         gp: GpOptions {
@@ -1218,6 +1239,7 @@ fn report_options(a: &AnalysisArgs, meshes: &[Mesh]) -> ReportOptions {
             ..GpOptions::default()
         },
         unit: a.unit,
+        explain: a.explain,
     }
 }
 
@@ -1459,6 +1481,19 @@ fn print_analysis(rep: &gpsym::report::AnalyzeReport) -> Result<()> {
             rep.unit.name()
         );
     }
+    if let Some(evidence) = &rep.symmetry_evidence {
+        for e in evidence {
+            print_evidence("accepted", e)?;
+        }
+    }
+    if let Some(near) = &rep.near_symmetries {
+        if near.is_empty() {
+            outln!("    near symmetries: none (no rejected candidate)");
+        }
+        for e in near {
+            print_evidence("rejected", e)?;
+        }
+    }
     let sizes: Vec<usize> = rep.gp.groups.iter().map(|g| g.len()).collect();
     outln!(
         "    grouped primitives: {} group{}, sizes {:?}",
@@ -1490,6 +1525,37 @@ fn print_analysis(rep: &gpsym::report::AnalyzeReport) -> Result<()> {
             } else {
                 format!("; {}", rejected.join("; "))
             }
+        );
+    }
+    Ok(())
+}
+
+/// One line per tested rotation of `--explain`, and one per criterion: value, bound, margin.
+fn print_evidence(verdict: &str, e: &gpsym::symmetry::RotationEvidence) -> Result<()> {
+    let what = match e.order {
+        Some(n) => format!("{:.1}° (order {n})", e.angle_deg),
+        None => format!("{:.1}° (a generic angle of a continuous axis)", e.angle_deg),
+    };
+    let why = if e.rejected_by.is_empty() {
+        String::new()
+    } else {
+        format!(", rejected by {}", e.rejected_by.join(", "))
+    };
+    outln!(
+        "    {verdict}: {what} about {} through {}, {} test, margin {:+.3}{why}",
+        fmt_vec(&e.axis),
+        fmt_vec(&e.point),
+        e.test,
+        e.margin
+    );
+    for c in &e.checks {
+        outln!(
+            "        {:<18} {:>10.5} ≤ {:<10.5} margin {:+.3}{}",
+            c.criterion,
+            c.value,
+            c.bound,
+            c.margin,
+            if c.holds() { "" } else { "  FAILS" }
         );
     }
     Ok(())

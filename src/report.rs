@@ -3,7 +3,9 @@
 
 use crate::gp::{GpOptions, GroupedPrimitives};
 use crate::mesh::Mesh;
-use crate::symmetry::{analyze, AnalysisOptions, Category, SymmetryAnalysis};
+use crate::symmetry::{
+    analyze, AnalysisOptions, Category, CriterionCheck, RotationEvidence, SymmetryAnalysis,
+};
 use crate::Result;
 use nalgebra::{Matrix3, UnitQuaternion};
 use serde::{Deserialize, Serialize};
@@ -177,6 +179,15 @@ pub struct AnalyzeReport {
     /// [`certify`](crate::validate::certify).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub certificate: Option<Certificate>,
+    /// With [`ReportOptions::explain`] (`--explain`): why each entry of `symmetries` (same
+    /// order) was accepted, with the margin of every criterion
+    /// ([`crate::symmetry::explain`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub symmetry_evidence: Option<Vec<RotationEvidence>>,
+    /// With [`ReportOptions::explain`]: the rejected candidate rotations closest to passing,
+    /// best margin first, with the criteria that rejected each.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub near_symmetries: Option<Vec<RotationEvidence>>,
 }
 
 /// A construction that was validated and failed, before the one the certificate names.
@@ -292,6 +303,28 @@ pub fn bop_symmetries(sym: &SymmetryAnalysis, to_mm: f64) -> BopSymmetries {
     out
 }
 
+/// `e` with every number rounded as the rest of the report.
+fn rounded(e: &RotationEvidence) -> RotationEvidence {
+    RotationEvidence {
+        axis: e.axis.map(r9),
+        point: e.point.map(r9),
+        angle_deg: r9(e.angle_deg),
+        margin: r9(e.margin),
+        mean: r9(e.mean),
+        checks: e
+            .checks
+            .iter()
+            .map(|c| CriterionCheck {
+                value: r9(c.value),
+                bound: r9(c.bound),
+                margin: r9(c.margin),
+                ..*c
+            })
+            .collect(),
+        ..e.clone()
+    }
+}
+
 /// Options of [`analyze_file`].
 #[derive(Debug, Clone, Default)]
 pub struct ReportOptions {
@@ -301,6 +334,8 @@ pub struct ReportOptions {
     pub gp: GpOptions,
     /// Unit override (`None` = guess).
     pub unit: Option<Unit>,
+    /// Put the analysis's evidence in the report (`symmetry_evidence`, `near_symmetries`).
+    pub explain: bool,
 }
 
 /// Loads, analyses and reports one mesh file.
@@ -368,6 +403,12 @@ pub fn analyze_mesh(mesh: Mesh, opts: &ReportOptions, t_load_ms: f64) -> Result<
         gp,
         timings_ms,
         certificate: None,
+        symmetry_evidence: opts
+            .explain
+            .then(|| symmetry.evidence.iter().map(rounded).collect()),
+        near_symmetries: opts
+            .explain
+            .then(|| symmetry.near_symmetries.iter().map(rounded).collect()),
     };
     Ok(Analysed {
         mesh,

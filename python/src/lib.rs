@@ -97,6 +97,7 @@ fn report_options(
             ..GpOptions::default()
         },
         unit,
+        explain: false,
     })
 }
 

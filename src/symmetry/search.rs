@@ -1,6 +1,7 @@
 //! The axis × order search: candidates from the inertia structure, screening, refinement,
 //! order determination, group closure and the category.
 
+use super::explain::{CriterionCheck, RotationEvidence};
 use super::refine::{perpendicular_basis, refine_line, AxisLine};
 use super::test::{stats_of, SymmetryTest, TestStats};
 use super::{Category, SymmetrySet};
@@ -73,33 +74,53 @@ impl SymmetryCriteria {
     /// and the median may always reach half of it, so finely scanned small objects are not
     /// held to a tolerance below what their surface carries.
     pub fn passes(&self, s: &TestStats, floor: f64, abs_floor: f64) -> bool {
-        // The floor widens the inner band only: the share of strong outliers beyond 4 % of d
-        // stays bounded for every object size.
-        let lo = abs_floor.max(0.01);
-        let hi = 0.04f64.max(lo);
-        let inner = s.within(lo);
-        let outer = s.within(hi);
-        s.median
-            <= (self.max_median_over_floor * floor)
-                .max(self.min_median)
-                .max(0.5 * abs_floor)
-            && (outer - inner) <= self.max_moderate_share
-            && outer >= self.min_within_4pct
-            && 1.0 - s.within(self.far) <= self.max_far_share
+        self.checks(s, floor, abs_floor)
+            .iter()
+            .all(super::explain::CriterionCheck::holds)
     }
 
     /// The looser distance test applied at generic angles once the slippage test has shown the
     /// surface to be one of revolution (small systematic deviations of a nearly round body are
     /// accepted; features are still bounded by `min_within_4pct`).
     pub fn passes_continuous(&self, s: &TestStats, floor: f64, abs_floor: f64) -> bool {
-        let hi = 0.04f64.max(abs_floor);
-        s.median <= self.continuous_median_limit(floor, abs_floor)
-            && s.within(hi) >= self.continuous_min_within_4pct
-            && 1.0 - s.within(self.far) <= self.max_far_share
+        self.continuous_checks(s, floor, abs_floor)
+            .iter()
+            .all(super::explain::CriterionCheck::holds)
     }
 }
 
 impl SymmetryCriteria {
+    /// Every bound loosened (`factor` > 1) or tightened (< 1) together (`--tolerance`): the
+    /// bounds on distances, on shares of the surface (for the shares that must stay *within* a
+    /// distance, the share allowed outside it), on the axis offset and on slippage are
+    /// multiplied by `factor`; the distances that define the bands are kept.
+    ///
+    /// ```
+    /// use gpsym::symmetry::SymmetryCriteria;
+    /// let c = SymmetryCriteria::default();
+    /// let loose = c.scaled(2.0);
+    /// assert_eq!(loose.max_moderate_share, 2.0 * c.max_moderate_share);
+    /// assert!((1.0 - loose.min_within_4pct - 2.0 * (1.0 - c.min_within_4pct)).abs() < 1e-12);
+    /// ```
+    pub fn scaled(&self, factor: f64) -> SymmetryCriteria {
+        let share = |b: f64| (b * factor).min(1.0);
+        let within = |b: f64| (1.0 - (1.0 - b) * factor).clamp(0.0, 1.0);
+        SymmetryCriteria {
+            max_median_over_floor: self.max_median_over_floor * factor,
+            min_median: self.min_median * factor,
+            max_moderate_share: share(self.max_moderate_share),
+            min_within_4pct: within(self.min_within_4pct),
+            continuous_min_within_4pct: within(self.continuous_min_within_4pct),
+            max_far_share: share(self.max_far_share),
+            far: self.far,
+            max_axis_offset: self.max_axis_offset * factor,
+            max_slip_share: share(self.max_slip_share),
+            slip_angle_deg: self.slip_angle_deg,
+            continuous_max_median_over_floor: self.continuous_max_median_over_floor * factor,
+            continuous_max_median_excess: self.continuous_max_median_excess * factor,
+        }
+    }
+
     /// The median bound of [`Self::passes_continuous`]: `continuous_max_median_over_floor` ×
     /// the floor, but no more than `continuous_max_median_excess` above it (a coarse cloud's
     /// large floor would otherwise forgive a systematic mismatch), and never below
@@ -290,6 +311,13 @@ pub struct SymmetryAnalysis {
     pub surface_noise: f64,
     /// The tolerance floor the criteria used (units of d; see [`AnalysisOptions::rel_floor`]).
     pub tolerance_floor: f64,
+    /// Why each axis of `axes` (same order) was accepted: its generator's checks and margins
+    /// (a continuous axis: a generic angle and the slippage share).
+    pub evidence: Vec<RotationEvidence>,
+    /// The rejected candidates closest to passing, best margin first (at most 8): the
+    /// screened seed directions whose refinement found no symmetry, and each finite axis's
+    /// next order up (2n).
+    pub near_symmetries: Vec<RotationEvidence>,
 }
 
 /// One raw detection before grouping.
@@ -382,13 +410,15 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
             noise_floor: test.noise_floor,
             surface_noise: test.surface_noise,
             tolerance_floor: abs_floor,
+            evidence: Vec::new(),
+            near_symmetries: Vec::new(),
         });
     }
 
     let pa = mesh
         .sample_surface(opts.n_probe, opts.seed ^ 0x51)
         .principal_axes(&centroid);
-    let detections = ctx.search(&pa);
+    let (detections, rejected_seeds) = ctx.search(&pa);
     let n_lines = detections.len();
     // Axis lines of several axes must meet in one point: the centroid. A lone axis keeps its
     // refined position.
@@ -400,8 +430,21 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
     } else {
         detections
     };
-    ctx.assemble(mesh, centroid, centroid_kind, diameter, detections)
+    let mut analysis = ctx.assemble(mesh, centroid, centroid_kind, diameter, detections)?;
+    analysis.evidence = analysis
+        .axes
+        .iter()
+        .map(|a| ctx.axis_evidence(&analysis, a))
+        .collect();
+    analysis.near_symmetries = ctx.near_symmetries(&analysis, &rejected_seeds);
+    Ok(analysis)
 }
+
+/// A screened seed direction and its screened order whose refinement found no symmetry.
+type RejectedSeed = (Unit<Vector3<f64>>, u32);
+
+/// The most [`SymmetryAnalysis::near_symmetries`] reported.
+const MAX_NEAR_SYMMETRIES: usize = 8;
 
 /// The tolerance floor in units of d: the largest of [`AnalysisOptions::rel_floor`],
 /// [`AnalysisOptions::noise_factor`] × the surface noise, and the explicit absolute floor.
@@ -529,6 +572,127 @@ impl Ctx<'_> {
         Some(stats_of(&mut d))
     }
 
+    /// The evidence of the rotation by `angle` about the line through `point` along `axis`
+    /// under the discrete test: the cheap first test of [`Self::pass_stats`] and the checks of
+    /// [`SymmetryCriteria::passes`].
+    fn discrete_evidence(
+        &self,
+        an: &SymmetryAnalysis,
+        axis: &Unit<Vector3<f64>>,
+        point: &Point3<f64>,
+        angle: f64,
+        order: u32,
+    ) -> RotationEvidence {
+        let offset = (point - an.centroid) / an.diameter;
+        let r = UnitQuaternion::from_axis_angle(axis, angle);
+        let s = self.stats(&r, &offset);
+        let screen = self
+            .test
+            .truncated_mean(&r, &offset, 400, REFINE_CAP, 2.0 * self.refined_max);
+        let mut checks = vec![CriterionCheck::at_most(
+            "screen_mean",
+            screen,
+            1.5 * self.refined_max,
+        )];
+        checks.extend(
+            self.opts
+                .criteria
+                .checks(&s, self.test.noise_floor, self.abs_floor),
+        );
+        RotationEvidence::new(
+            arr3(axis),
+            [point.x, point.y, point.z],
+            angle.to_degrees(),
+            Some(order),
+            "discrete",
+            s.mean,
+            checks,
+        )
+    }
+
+    /// Why `axis` was accepted: its generator under the discrete test, or, for a truly
+    /// continuous axis, the first generic angle under the continuous test and its slippage.
+    fn axis_evidence(&self, an: &SymmetryAnalysis, axis: &SymmetryAxis) -> RotationEvidence {
+        let crit = &self.opts.criteria;
+        let Some(n) = axis.order else {
+            let offset = (axis.point - an.centroid) / an.diameter;
+            let angle = self.generic_angles()[0];
+            let s = self.stats(&UnitQuaternion::from_axis_angle(&axis.axis, angle), &offset);
+            let mut checks: Vec<CriterionCheck> = crit
+                .continuous_checks(&s, self.test.noise_floor, self.abs_floor)
+                .to_vec();
+            if let Some(slip) =
+                self.test
+                    .slip_share(&axis.axis, &offset, crit.slip_angle_deg.to_radians())
+            {
+                checks.push(CriterionCheck::at_most(
+                    "slip_share",
+                    slip,
+                    crit.max_slip_share,
+                ));
+            }
+            return RotationEvidence::new(
+                arr3(&axis.axis),
+                [axis.point.x, axis.point.y, axis.point.z],
+                angle.to_degrees(),
+                None,
+                "continuous",
+                s.mean,
+                checks,
+            );
+        };
+        self.discrete_evidence(an, &axis.axis, &axis.point, TAU / n as f64, n)
+    }
+
+    /// The rejected candidates closest to passing: each rejected seed at its screened order,
+    /// and each finite axis at twice its order (within `max_order`); rotations the group
+    /// already holds are left out, and one that passes every check but did not close into
+    /// the group is marked `group_closure`.
+    fn near_symmetries(
+        &self,
+        an: &SymmetryAnalysis,
+        rejected: &[RejectedSeed],
+    ) -> Vec<RotationEvidence> {
+        let mut tried: Vec<(Unit<Vector3<f64>>, Point3<f64>, u32)> = rejected
+            .iter()
+            .map(|&(dir, n)| (dir, an.centroid, n.max(2)))
+            .collect();
+        for a in &an.axes {
+            if let Some(n) = a.order.filter(|&n| 2 * n <= self.opts.max_order) {
+                tried.push((a.axis, a.point, 2 * n));
+            }
+        }
+        let in_group = |axis: &Unit<Vector3<f64>>, n: u32| {
+            let r = UnitQuaternion::from_axis_angle(axis, TAU / n as f64);
+            an.group.iter().any(|g| g.angle_to(&r) < 2e-2)
+                || an
+                    .set
+                    .continuous_axis
+                    .is_some_and(|c| c.dot(axis).abs() > 0.9995)
+        };
+        let mut out: Vec<RotationEvidence> = tried
+            .par_iter()
+            .filter(|(axis, _, n)| !in_group(axis, *n))
+            .map(|(axis, point, n)| {
+                let mut e = self.discrete_evidence(an, axis, point, TAU / *n as f64, *n);
+                if e.accepted {
+                    e.accepted = false;
+                    e.rejected_by.push("group_closure");
+                }
+                e
+            })
+            .collect();
+        out.sort_by(|a, b| {
+            b.margin.total_cmp(&a.margin).then(
+                a.axis
+                    .partial_cmp(&b.axis)
+                    .unwrap_or(std::cmp::Ordering::Equal),
+            )
+        });
+        out.truncate(MAX_NEAR_SYMMETRIES);
+        out
+    }
+
     fn rot(line: &AxisLine, angle: f64) -> UnitQuaternion<f64> {
         UnitQuaternion::from_axis_angle(&line.dir, angle)
     }
@@ -538,7 +702,7 @@ impl Ctx<'_> {
     /// only 2-fold flips about the principal axes are possible; with one degenerate pair, any
     /// order about the unique axis and flips in the degenerate plane; with full degeneracy,
     /// anything (searched over a hemisphere).
-    fn search(&self, pa: &crate::mesh::PrincipalAxes) -> Vec<Detection> {
+    fn search(&self, pa: &crate::mesh::PrincipalAxes) -> (Vec<Detection>, Vec<RejectedSeed>) {
         let v = pa.variances;
         let scale = v[2].max(1e-300);
         let tau = 0.12;
@@ -691,6 +855,7 @@ impl Ctx<'_> {
         }
         // Best seeds first, two at a time; a seed within 8° of a line already found is skipped.
         let mut out: Vec<Detection> = Vec::new();
+        let mut rejected: Vec<RejectedSeed> = Vec::new();
         for chunk in seeds.chunks(2) {
             let todo: Vec<(Unit<Vector3<f64>>, u32)> = chunk
                 .iter()
@@ -700,11 +865,16 @@ impl Ctx<'_> {
                         .all(|o| o.line.dir.dot(d).abs() < (8f64).to_radians().cos())
                 })
                 .collect();
-            out.extend(
-                todo.par_iter()
-                    .filter_map(|&(d, n)| self.redetect(d, n))
-                    .collect::<Vec<_>>(),
-            );
+            let decided: Vec<(RejectedSeed, Option<Detection>)> = todo
+                .par_iter()
+                .map(|&(d, n)| ((d, n), self.redetect(d, n)))
+                .collect();
+            for (seed, detection) in decided {
+                match detection {
+                    Some(det) => out.push(det),
+                    None => rejected.push(seed),
+                }
+            }
         }
         // Refinement can pull two seeds onto one line: keep the better, and a resolved order
         // before a provisional continuous one.
@@ -722,7 +892,7 @@ impl Ctx<'_> {
                 unique.push(d);
             }
         }
-        unique
+        (unique, rejected)
     }
 
     /// Refines an axis direction (screened best at order `screen_order`) and decides its order.
@@ -1279,6 +1449,8 @@ impl Ctx<'_> {
             noise_floor: self.test.noise_floor,
             surface_noise: self.test.surface_noise,
             tolerance_floor: self.abs_floor,
+            evidence: Vec::new(),
+            near_symmetries: Vec::new(),
         })
     }
 }
@@ -1292,6 +1464,10 @@ fn large_turns(n: u32) -> Vec<f64> {
         .collect();
     steps.dedup();
     steps.iter().map(|&k| TAU * k as f64 / n as f64).collect()
+}
+
+fn arr3(v: &Vector3<f64>) -> [f64; 3] {
+    [v.x, v.y, v.z]
 }
 
 fn gcd(a: u32, b: u32) -> u32 {

@@ -13,6 +13,8 @@ mod cat2_gp;
 #[cfg(all(feature = "cli", feature = "plot"))]
 mod certified;
 #[cfg(all(feature = "cli", feature = "plot"))]
+mod explain;
+#[cfg(all(feature = "cli", feature = "plot"))]
 mod first_hour;
 mod fuzz_parsers;
 mod high_orders;

@@ -1,0 +1,106 @@
+//! `gpsym analyze --explain` (issue 9, item 6): every accepted axis with the margins of its
+//! checks, and the rejected candidates closest to passing with the criterion that rejected each,
+//! on the T-LESS objects the issue names; `--tolerance` scales every criterion together.
+
+use crate::common;
+use std::process::Command;
+
+fn gpsym_json(args: &[&str]) -> serde_json::Value {
+    let o = Command::new(env!("CARGO_BIN_EXE_gpsym"))
+        .args(args)
+        .output()
+        .expect("run gpsym");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).expect("JSON report")
+}
+
+fn tless(id: u32) -> String {
+    common::tless_models()
+        .join(format!("obj_{id:06}.ply"))
+        .display()
+        .to_string()
+}
+
+#[test]
+fn explain_names_the_criterion_that_rejects_obj_28s_quarter_turn() {
+    let r = gpsym_json(&[
+        "analyze",
+        &tless(28),
+        "--explain",
+        "--no-certify",
+        "--json",
+        "-",
+    ]);
+    // BOP: 2-fold about z, not 4-fold (docs/symmetry-test.md, "Why not one statistic").
+    let evidence = r["symmetry_evidence"]
+        .as_array()
+        .expect("symmetry_evidence");
+    assert_eq!(
+        evidence.len(),
+        r["symmetries"].as_array().map_or(0, |s| s.len())
+    );
+    let accepted = &evidence[0];
+    assert_eq!(accepted["accepted"], true);
+    assert_eq!(accepted["order"], 2);
+    let margin = accepted["margin"].as_f64().expect("margin");
+    assert!(margin > 0.0 && margin <= 1.0, "{accepted}");
+    let near = r["near_symmetries"].as_array().expect("near_symmetries");
+    let quarter = near
+        .iter()
+        .find(|e| e["order"] == 4 && e["axis"][2].as_f64().is_some_and(|z| z.abs() > 0.99))
+        .unwrap_or_else(|| panic!("no 4-fold about z among {near:#?}"));
+    assert_eq!(quarter["accepted"], false);
+    assert!(
+        quarter["margin"].as_f64().is_some_and(|m| m < 0.0),
+        "{quarter}"
+    );
+    let rejected_by: Vec<&str> = quarter["rejected_by"]
+        .as_array()
+        .expect("rejected_by")
+        .iter()
+        .filter_map(|c| c.as_str())
+        .collect();
+    assert!(!rejected_by.is_empty());
+    // The reasons are exactly the failing checks.
+    for c in quarter["checks"].as_array().expect("checks") {
+        let fails = c["value"].as_f64() > c["bound"].as_f64();
+        let name = c["criterion"].as_str().expect("criterion");
+        assert_eq!(fails, rejected_by.contains(&name), "{c}");
+    }
+    // Sorted: the best margin first.
+    let margins: Vec<f64> = near.iter().filter_map(|e| e["margin"].as_f64()).collect();
+    assert!(margins.windows(2).all(|w| w[0] >= w[1]), "{margins:?}");
+}
+
+#[test]
+fn reports_without_explain_have_no_evidence_fields() {
+    let r = gpsym_json(&["analyze", &tless(27), "--no-certify", "--json", "-"]);
+    assert!(r.get("symmetry_evidence").is_none() && r.get("near_symmetries").is_none());
+}
+
+#[test]
+fn tolerance_scales_every_criterion_and_can_loosen_a_rejected_flip_into_a_symmetry() {
+    // obj 27's perpendicular flip is rejected (BOP: 4-fold about z only) with a margin of
+    // about −0.23: loosening the criteria by 2 accepts it, tightening keeps it rejected.
+    let category = |tol: &str| {
+        gpsym_json(&[
+            "analyze",
+            &tless(27),
+            "--no-certify",
+            "--tolerance",
+            tol,
+            "--json",
+            "-",
+        ])["category"]
+            .as_u64()
+    };
+    assert_eq!(category("1"), Some(2));
+    assert_eq!(category("0.9"), Some(2));
+    assert_eq!(category("2"), Some(5));
+    let o = Command::new(env!("CARGO_BIN_EXE_gpsym"))
+        .args(["analyze", &tless(27), "--tolerance", "0"])
+        .output()
+        .expect("run gpsym");
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("0.1…10"));
+}
