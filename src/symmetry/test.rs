@@ -371,10 +371,13 @@ impl SymmetryTest {
         })
     }
 
-    /// The slippage statistic the continuous-axis decision uses: the face normals' share on a
-    /// mesh whose faces are smooth (face roughness below [`MAX_FACE_ROUGHNESS_DEG`]: the exact
-    /// normals), else [`SlipShares::used`] (noise-tilted faces) or, for a point cloud,
-    /// [`SlipShares::pca`].
+    /// The slippage statistic the continuous-axis decision uses: [`SlipShares::used`] on a mesh
+    /// (a point slips where its face normal and its three PCA normals all lean into the
+    /// motion), [`SlipShares::pca`] on a point cloud. Mild vertex noise (0.1 % of d) tilts face
+    /// normals by a few degrees, below any roughness switch, and made round objects slip on
+    /// faces alone (T-LESS: 22 and 24 of 30 on two seeds, 29 and 30 now); on clean meshes
+    /// the agreement of all four separates round (≤ 0.17) from discrete (≥ 0.37, the
+    /// asymmetric obj 18 at 0.25) as the face normals alone did (≤ 0.22 / ≥ 0.37).
     pub fn slip_share(
         &self,
         axis: &Vector3<f64>,
@@ -383,7 +386,6 @@ impl SymmetryTest {
     ) -> Option<f64> {
         let s = self.slip_shares(axis, offset, angle_rad)?;
         Some(match s.face {
-            Some(face) if self.face_roughness_deg < MAX_FACE_ROUGHNESS_DEG => face,
             Some(_) => s.used,
             None => s.pca,
         })
@@ -403,10 +405,6 @@ pub const FINE_RADIUS: f64 = 0.015;
 /// Radii (units of d) of the PCA normals of the slippage test: noise of 0.3–0.5 % d tilts the
 /// fine ones by several degrees, the wide ones by about one.
 pub const PCA_RADII: [f64; 3] = [FINE_RADIUS, 0.04, 0.08];
-
-/// Faces rougher than this (the median angle between face and fine PCA normals, degrees) are
-/// taken to be noise-tilted: T-LESS's clean meshes ≲ 2°, with 0.3 mm vertex noise ≳ 10°.
-pub const MAX_FACE_ROUGHNESS_DEG: f64 = 5.0;
 
 /// Median angle (degrees) between paired unit normals, sign ignored, zero normals skipped; 0 when
 /// the lists differ in length or hold no pair.
