@@ -371,13 +371,15 @@ impl SymmetryTest {
         })
     }
 
-    /// The slippage statistic the continuous-axis decision uses: [`SlipShares::used`] on a mesh
-    /// (a point slips where its face normal and its three PCA normals all lean into the
-    /// motion), [`SlipShares::pca`] on a point cloud. Mild vertex noise (0.1 % of d) tilts face
-    /// normals by a few degrees, below any roughness switch, and made round objects slip on
-    /// faces alone (T-LESS: 22 and 24 of 30 on two seeds, 29 and 30 now); on clean meshes
-    /// the agreement of all four separates round (≤ 0.17) from discrete (≥ 0.37, the
-    /// asymmetric obj 18 at 0.25) as the face normals alone did (≤ 0.22 / ≥ 0.37).
+    /// The slippage statistic the continuous-axis decision uses: the face normals' share on an
+    /// exact faceted mesh (face roughness below [`MAX_EXACT_FACE_ROUGHNESS_DEG`]: generated
+    /// shapes, some CAD), else [`SlipShares::used`] (a point slips where its face normal and
+    /// its three PCA normals all lean into the motion), and [`SlipShares::pca`] on a point
+    /// cloud. Mild vertex noise (0.1 % of d) tilts faces by 2.6–4.9°, inside the range of
+    /// clean T-LESS meshes (0–16°), and made round objects slip on faces alone under the former
+    /// 5° switch (T-LESS: 22 and 24 of 30 on two seeds, 29 and 30 now). On the exact facets of
+    /// a flat pyramid the PCA normals blend across edges and hide the lean, so such meshes keep
+    /// their face normals.
     pub fn slip_share(
         &self,
         axis: &Vector3<f64>,
@@ -386,6 +388,7 @@ impl SymmetryTest {
     ) -> Option<f64> {
         let s = self.slip_shares(axis, offset, angle_rad)?;
         Some(match s.face {
+            Some(face) if self.face_roughness_deg < MAX_EXACT_FACE_ROUGHNESS_DEG => face,
             Some(_) => s.used,
             None => s.pca,
         })
@@ -405,6 +408,11 @@ pub const FINE_RADIUS: f64 = 0.015;
 /// Radii (units of d) of the PCA normals of the slippage test: noise of 0.3–0.5 % d tilts the
 /// fine ones by several degrees, the wide ones by about one.
 pub const PCA_RADII: [f64; 3] = [FINE_RADIUS, 0.04, 0.08];
+
+/// Faces that agree with their fine PCA normals to within this (median angle, degrees) are
+/// exact facets and the slippage test reads them alone: generated shapes ≈ 0°, clean T-LESS
+/// meshes 0–16° (most 1–5°), 0.1 % of d of vertex noise 2.6–4.9°.
+pub const MAX_EXACT_FACE_ROUGHNESS_DEG: f64 = 0.5;
 
 /// Median angle (degrees) between paired unit normals, sign ignored, zero normals skipped; 0 when
 /// the lists differ in length or hold no pair.
