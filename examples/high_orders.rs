@@ -7,7 +7,7 @@
 //! Gaussian vertex noise of 0.3 % of the diameter) or `cloud` (a 30 000-point cloud with
 //! 0.1 % of the diameter of noise).
 
-use gpsym::mesh::families::{fluted_column, gear, revolve, studded_disc};
+use gpsym::mesh::families::{high_order_objects, vase};
 use gpsym::mesh::perturb::{point_cloud, posed, subdivided, with_vertex_noise};
 use gpsym::mesh::Mesh;
 use gpsym::symmetry::{analyze, AnalysisOptions};
@@ -45,38 +45,11 @@ fn main() -> anyhow::Result<()> {
     };
     let mut objects: Vec<(String, Mesh, Option<u32>)> = Vec::new();
     for n in from..=to {
-        objects.push((format!("gear{n}"), gear(n, 40.0, 4.0, 10.0, false), Some(n)));
-        objects.push((
-            format!("gear{n}_hub"),
-            gear(n, 40.0, 4.0, 10.0, true),
-            Some(n),
-        ));
-        objects.push((
-            format!("bolts{n}"),
-            studded_disc(n, 40.0, 6.0, 3.0),
-            Some(n),
-        ));
-        objects.push((
-            format!("column{n}"),
-            fluted_column(n, 20.0, 2.0, 80.0),
-            Some(n),
-        ));
+        for o in high_order_objects(n) {
+            objects.push((o.name, o.mesh, Some(n)));
+        }
     }
-    objects.push((
-        "vase".into(),
-        revolve(
-            "vase",
-            &[
-                (0.0, 0.0),
-                (20.0, 0.0),
-                (12.0, 30.0),
-                (18.0, 60.0),
-                (0.0, 60.0),
-            ],
-            96,
-        ),
-        None,
-    ));
+    objects.push(("vase".into(), vase(), None));
     let opts = AnalysisOptions::default();
     let mut misses = 0;
     for (name, mesh, want) in &objects {

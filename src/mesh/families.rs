@@ -3,7 +3,8 @@
 //!
 //! Entry points: [`study_objects`] (the whole study: > 300 objects, each with the group it is
 //! built with), [`family_representatives`] (one object per family, for CI), and the
-//! generators: [`propeller`], [`studded_disc`], [`gear`], [`fluted_column`], [`extrude`], [`bipyramid`], [`twisted_prism`],
+//! generators: [`propeller`], [`studded_disc`], [`gear`], [`fluted_column`], [`extrude`],
+//! [`high_order_objects`] and [`vase`] (issue 9's high orders), [`bipyramid`], [`twisted_prism`],
 //! [`tetrahedron`], [`octahedron`], [`icosahedron`], [`dodecahedron`], [`decorated`],
 //! [`revolve`] (cones, bowls, cups, cylinders, capsules), [`random_boxes`]. Pyramids, prisms
 //! and boxes come from [`shapes`](super::shapes). Sizes are tens of millimetres, so the unit
@@ -288,6 +289,38 @@ pub fn fluted_column(flutes: u32, radius: f64, flute_depth: f64, height: f64) ->
         &format!("column{flutes}_r{radius}_d{flute_depth}_h{height}"),
         &periodic_outline(flutes, 16, profile),
         height,
+    )
+}
+
+/// The high-order families at order `n` (issue 9): a spur gear (D_n), the same gear with a
+/// hub (C_n), a bolt circle (`studded_disc`, C_n) and a fluted column (D_n).
+pub fn high_order_objects(n: u32) -> Vec<StudyObject> {
+    use BuiltGroup::{Cyclic, Dihedral};
+    vec![
+        object("gear", Dihedral(n), gear(n, 40.0, 4.0, 10.0, false)),
+        object("gear_hub", Cyclic(n), gear(n, 40.0, 4.0, 10.0, true)),
+        object("bolt_circle", Cyclic(n), studded_disc(n, 40.0, 6.0, 3.0)),
+        object(
+            "fluted_column",
+            Dihedral(n),
+            fluted_column(n, 20.0, 2.0, 80.0),
+        ),
+    ]
+}
+
+/// A vase: a surface of revolution with a waist (C∞), the counter-example of
+/// [`high_order_objects`].
+pub fn vase() -> Mesh {
+    revolve(
+        "vase",
+        &[
+            (0.0, 0.0),
+            (20.0, 0.0),
+            (12.0, 30.0),
+            (18.0, 60.0),
+            (0.0, 60.0),
+        ],
+        96,
     )
 }
 

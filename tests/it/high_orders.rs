@@ -4,35 +4,17 @@
 //! the fixed "generic" angles 137.5°, 1 rad and 0.3 rad fall within 1–3 % of a period of
 //! some multiple of 2π/n (137.5° is 2.5° from 3·45°, and hid an 8-tooth gear).
 
-use gpsym::mesh::families::{fluted_column, gear, revolve, studded_disc, BuiltGroup};
+use gpsym::mesh::families::{high_order_objects, vase, BuiltGroup};
 use gpsym::mesh::perturb::{point_cloud, subdivided, with_vertex_noise};
 use gpsym::mesh::Mesh;
 use gpsym::symmetry::{analyze, AnalysisOptions};
 
-/// The four high-order families at order `n`, with the group each is built with.
-fn high_order_objects(n: u32) -> Vec<(String, Mesh, BuiltGroup)> {
-    vec![
-        (
-            format!("gear{n}"),
-            gear(n, 40.0, 4.0, 10.0, false),
-            BuiltGroup::Dihedral(n),
-        ),
-        (
-            format!("gear{n}_hub"),
-            gear(n, 40.0, 4.0, 10.0, true),
-            BuiltGroup::Cyclic(n),
-        ),
-        (
-            format!("bolts{n}"),
-            studded_disc(n, 40.0, 6.0, 3.0),
-            BuiltGroup::Cyclic(n),
-        ),
-        (
-            format!("column{n}"),
-            fluted_column(n, 20.0, 2.0, 80.0),
-            BuiltGroup::Dihedral(n),
-        ),
-    ]
+/// The four high-order families at order `n`, named, with the group each is built with.
+fn named_objects(n: u32) -> Vec<(String, Mesh, BuiltGroup)> {
+    high_order_objects(n)
+        .into_iter()
+        .map(|o| (o.name, o.mesh, o.group))
+        .collect()
 }
 
 /// The disagreements of `analyze` with order `want` on the main axis (`None`: a surface of
@@ -67,7 +49,7 @@ fn built_order(g: &BuiltGroup) -> Option<u32> {
 
 #[test]
 fn gears_bolt_circles_and_fluted_columns_of_7_to_24_get_their_order() {
-    let objects: Vec<_> = (7..=24).flat_map(high_order_objects).collect();
+    let objects: Vec<_> = (7..=24).flat_map(named_objects).collect();
     assert_eq!(objects.len(), 72);
     let wrong = misses(&objects, built_order);
     assert!(wrong.is_empty(), "{} of 72 wrong: {wrong:#?}", wrong.len());
@@ -79,7 +61,7 @@ fn noisy_and_sampled_high_order_objects_keep_their_order() {
     // 0.1 % of d of noise (the variants of examples/high_orders.rs), at a few orders.
     let mut objects = Vec::new();
     for n in [7, 13, 17, 24] {
-        for (name, mesh, group) in high_order_objects(n) {
+        for (name, mesh, group) in named_objects(n) {
             let d = mesh.diameter();
             let noisy = with_vertex_noise(&subdivided(&subdivided(&mesh)), 0.003 * d, 1);
             let cloud = point_cloud(&mesh, 30_000, 0.001 * d, 1).expect("cloud");
@@ -98,17 +80,7 @@ fn noisy_and_sampled_high_order_objects_keep_their_order() {
 
 #[test]
 fn surfaces_of_revolution_stay_truly_continuous() {
-    let vase = revolve(
-        "vase",
-        &[
-            (0.0, 0.0),
-            (20.0, 0.0),
-            (12.0, 30.0),
-            (18.0, 60.0),
-            (0.0, 60.0),
-        ],
-        96,
-    );
+    let vase = vase();
     let d = vase.diameter();
     let objects = vec![
         ("vase".to_string(), vase.clone(), BuiltGroup::Conical),
