@@ -968,9 +968,8 @@ impl Ctx<'_> {
     /// A line refined on a small angle only (an order above 4 found by screening at 2π/n) is
     /// refined again, once its order n is known, on the rotations of C_n nearest to a half, a
     /// third and a quarter turn, and its order decided again: a small rotation moves the surface
-    /// too little to hold the direction (a noisy 13-flute column's axis tilted 0.33° on 2π/13,
-    /// and the group closure then rejected it). The new line replaces the old one when it
-    /// keeps the order.
+    /// too little to hold the direction, and the larger powers of 2π/n then land worse than
+    /// the generator. The new line replaces the old one when it keeps the order.
     fn refine_on_large_turns(&self, d: Detection, refined_on: &[f64]) -> Detection {
         let Some(n) = d.order else { return d };
         let turns = large_turns(n);
