@@ -86,14 +86,17 @@ class Analysis:
         seed: int = 7,
         certify: Optional[bool] = None,
         certify_samples: int = 100_000,
+        explain: bool = False,
     ) -> "Analysis":
         """Loads and analyses a .ply / .obj / .pcd file. ``unit`` is the CLI's ``--unit``: "mm",
         "cm", "m", "in" or millimetres per unit as a string ("25.4"); None guesses it from the
         size. ``certify`` (None: on for the paper style, as in the CLI) validates the emitted
-        loss over ``certify_samples`` rotations and puts the certificate in the report."""
+        loss over ``certify_samples`` rotations and puts the certificate in the report.
+        ``explain`` adds ``symmetry_evidence`` and ``near_symmetries`` (``gpsym analyze
+        --explain``: every criterion's value, bound and margin)."""
         return cls(
             _gpsym.Analysis.from_file(
-                os.fspath(path), unit, gp_style, gp_radius, seed, certify, certify_samples
+                os.fspath(path), unit, gp_style, gp_radius, seed, certify, certify_samples, explain
             )
         )
 
@@ -110,6 +113,7 @@ class Analysis:
         seed: int = 7,
         certify: Optional[bool] = None,
         certify_samples: int = 100_000,
+        explain: bool = False,
     ) -> "Analysis":
         """Analyses a mesh given as arrays: vertices (n, 3), faces (m, 3) vertex indices, or None
         for a point cloud; the options are those of :meth:`from_file`."""
@@ -125,7 +129,7 @@ class Analysis:
             )
         return cls(
             _gpsym.Analysis.from_arrays(
-                v, f, source, unit, gp_style, gp_radius, seed, certify, certify_samples
+                v, f, source, unit, gp_style, gp_radius, seed, certify, certify_samples, explain
             )
         )
 
@@ -322,6 +326,7 @@ def analyze(
     seed: int = 7,
     certify: Optional[bool] = None,
     certify_samples: int = 100_000,
+    explain: bool = False,
 ) -> Dict[str, Any]:
     """The report of one mesh file as a dict, exactly the CLI's ``gpsym analyze --json`` (its
     certificate included; options as :meth:`Analysis.from_file`)."""
@@ -333,6 +338,7 @@ def analyze(
         seed=seed,
         certify=certify,
         certify_samples=certify_samples,
+        explain=explain,
     ).to_dict()
 
 
@@ -347,6 +353,7 @@ def analyze_arrays(
     seed: int = 7,
     certify: Optional[bool] = None,
     certify_samples: int = 100_000,
+    explain: bool = False,
 ) -> Dict[str, Any]:
     """The report of a mesh given as arrays (faces None = a point cloud) as a dict."""
     return Analysis.from_arrays(
@@ -359,6 +366,7 @@ def analyze_arrays(
         seed=seed,
         certify=certify,
         certify_samples=certify_samples,
+        explain=explain,
     ).to_dict()
 
 

@@ -24,6 +24,7 @@ class Analysis:
         seed: int = 7,
         certify: Optional[bool] = None,
         certify_samples: int = 100000,
+        explain: bool = False,
     ) -> "Analysis": ...
     @staticmethod
     def from_arrays(
@@ -36,6 +37,7 @@ class Analysis:
         seed: int = 7,
         certify: Optional[bool] = None,
         certify_samples: int = 100000,
+        explain: bool = False,
     ) -> "Analysis": ...
     def to_json(self) -> str: ...
     def bop_entry_json(self) -> str: ...

@@ -80,6 +80,7 @@ fn report_options(
     gp_style: &str,
     gp_radius: Option<f64>,
     seed: u64,
+    explain: bool,
 ) -> PyResult<ReportOptions> {
     // The CLI's `--unit`: mm, cm, m, in, or millimetres per mesh unit.
     let unit = unit
@@ -97,7 +98,7 @@ fn report_options(
             ..GpOptions::default()
         },
         unit,
-        explain: false,
+        explain,
     })
 }
 
@@ -141,7 +142,7 @@ struct Analysis {
 impl Analysis {
     /// Loads and analyses a mesh file (.ply, .obj, .pcd).
     #[staticmethod]
-    #[pyo3(signature = (path, unit=None, gp_style="paper", gp_radius=None, seed=7, certify=None, certify_samples=100_000))]
+    #[pyo3(signature = (path, unit=None, gp_style="paper", gp_radius=None, seed=7, certify=None, certify_samples=100_000, explain=false))]
     #[allow(clippy::too_many_arguments)]
     fn from_file(
         py: Python<'_>,
@@ -152,8 +153,9 @@ impl Analysis {
         seed: u64,
         certify: Option<bool>,
         certify_samples: usize,
+        explain: bool,
     ) -> PyResult<Analysis> {
-        let opts = report_options(unit, gp_style, gp_radius, seed)?;
+        let opts = report_options(unit, gp_style, gp_radius, seed, explain)?;
         let an = py
             .detach(|| {
                 let mut an = analyze_file(&path, &opts)?;
@@ -170,7 +172,7 @@ impl Analysis {
     /// Analyses a mesh given as arrays: vertices (n, 3) float64, faces (m, 3) int64 or an
     /// empty (0, 3) array for a point cloud.
     #[staticmethod]
-    #[pyo3(signature = (vertices, faces, source, unit=None, gp_style="paper", gp_radius=None, seed=7, certify=None, certify_samples=100_000))]
+    #[pyo3(signature = (vertices, faces, source, unit=None, gp_style="paper", gp_radius=None, seed=7, certify=None, certify_samples=100_000, explain=false))]
     #[allow(clippy::too_many_arguments)]
     fn from_arrays(
         py: Python<'_>,
@@ -183,8 +185,9 @@ impl Analysis {
         seed: u64,
         certify: Option<bool>,
         certify_samples: usize,
+        explain: bool,
     ) -> PyResult<Analysis> {
-        let opts = report_options(unit, gp_style, gp_radius, seed)?;
+        let opts = report_options(unit, gp_style, gp_radius, seed, explain)?;
         let v = vertices.as_array();
         let f = faces.as_array();
         if v.ncols() != 3 || f.ncols() != 3 {
@@ -604,7 +607,7 @@ fn models_info_json(
     unit: Option<&str>,
     seed: u64,
 ) -> PyResult<String> {
-    let opts = report_options(unit, "paper", None, seed)?;
+    let opts = report_options(unit, "paper", None, seed, false)?;
     let info = py
         .detach(move || {
             use rayon::prelude::*;

@@ -229,3 +229,16 @@ def test_bad_inputs_raise_the_cli_errors(repo, gpsym_bin, tmp_path):
     with pytest.raises(gpsym.InvalidOptionError, match="metric"):
         gpsym.validate(a, metric="l2")
     assert issubclass(gpsym.MeshError, gpsym.GpsymError)
+
+
+def test_analyze_explain_equals_cli_explain(shared, gpsym_bin, tmp_path):
+    # `gpsym analyze --explain`'s evidence (docs/report-schema.md), with the CLI's values.
+    mesh = shared / "data/tless/models/obj_000028.ply"
+    out = tmp_path / "cli.json"
+    r = run_cli(gpsym_bin, "analyze", mesh, "--explain", "--json", out)
+    assert r.returncode == 0, r.stderr
+    cli = json.loads(out.read_text())
+    py = gpsym.analyze(mesh, explain=True)
+    assert strip_timings(py) == strip_timings(cli)
+    assert py["near_symmetries"] and py["symmetry_evidence"][0]["accepted"]
+    assert "near_symmetries" not in gpsym.analyze(mesh)
