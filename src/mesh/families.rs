@@ -68,16 +68,6 @@ pub struct StudyObject {
     pub mesh: Mesh,
 }
 
-fn mesh(name: &str, vertices: Vec<Point3<f64>>, faces: Vec<[u32; 3]>) -> Mesh {
-    Mesh {
-        source: name.into(),
-        vertices,
-        faces,
-        normals: None,
-        colors: None,
-    }
-}
-
 /// Flips every face of a closed part whose signed volume is negative (outward orientation,
 /// so the volume centroid of a union of parts is well defined).
 fn outward(mut m: Mesh) -> Mesh {
@@ -99,7 +89,7 @@ fn merge(name: &str, parts: Vec<Mesh>) -> Mesh {
         v.extend(p.vertices);
         f.extend(p.faces.iter().map(|t| [t[0] + off, t[1] + off, t[2] + off]));
     }
-    mesh(name, v, f)
+    Mesh::from_parts(name, v, f)
 }
 
 fn moved(m: &Mesh, rotation: UnitQuaternion<f64>, t: Vector3<f64>) -> Mesh {
@@ -128,7 +118,7 @@ fn convex(name: &str, vertices: Vec<Point3<f64>>, faces: Vec<[u32; 3]>) -> Mesh 
             }
         })
         .collect();
-    mesh(name, vertices, faces)
+    Mesh::from_parts(name, vertices, faces)
 }
 
 /// A surface of revolution about z: the profile `(radius, z)` turned with `segments` steps.
@@ -166,7 +156,7 @@ pub fn revolve(name: &str, profile: &[(f64, f64)], segments: usize) -> Mesh {
             }
         }
     }
-    outward(mesh(name, v, f))
+    outward(Mesh::from_parts(name, v, f))
 }
 
 /// A propeller with `blades` blades (C_blades): a hub (a prism whose side count is a
@@ -232,7 +222,7 @@ pub fn extrude(name: &str, outline: &[(f64, f64)], height: f64) -> Mesh {
         let (b0, t0, b1, t1) = (2 * k, 2 * k + 1, 2 * k1, 2 * k1 + 1);
         f.extend([[b0, b1, t1], [b0, t1, t0], [bottom, b1, b0], [top, t0, t1]]);
     }
-    outward(mesh(name, v, f))
+    outward(Mesh::from_parts(name, v, f))
 }
 
 /// The outline `r(θ)` of a closed curve about the origin, `steps` points per period of
@@ -375,7 +365,11 @@ pub fn twisted_prism(n: usize, radius: f64, height: f64, twist_deg: f64) -> Mesh
         f.push([bottom, b1, b0]);
         f.push([top, t0, t1]);
     }
-    outward(mesh(&format!("twisted_prism{n}_t{twist_deg}"), v, f))
+    outward(Mesh::from_parts(
+        format!("twisted_prism{n}_t{twist_deg}"),
+        v,
+        f,
+    ))
 }
 
 /// Vertex directions of the regular tetrahedron (unit).

@@ -77,15 +77,26 @@ impl Mesh {
         vertices: Vec<Point3<f64>>,
         faces: Vec<[u32; 3]>,
     ) -> Result<Mesh> {
-        let mesh = Mesh {
+        let mesh = Mesh::from_parts(source, vertices, faces);
+        mesh.validate()?;
+        Ok(mesh)
+    }
+
+    /// A mesh of `vertices` and `faces` without normals or colours, not validated: for the
+    /// crate's generators and perturbations, whose meshes are consistent by construction
+    /// ([`Mesh::new`] validates).
+    pub(crate) fn from_parts(
+        source: impl Into<PathBuf>,
+        vertices: Vec<Point3<f64>>,
+        faces: Vec<[u32; 3]>,
+    ) -> Mesh {
+        Mesh {
             source: source.into(),
             vertices,
             faces,
             normals: None,
             colors: None,
-        };
-        mesh.validate()?;
-        Ok(mesh)
+        }
     }
 
     /// Reads and validates a mesh or point-cloud file; the format comes from the extension.

@@ -74,13 +74,7 @@ pub fn subdivided(mesh: &Mesh) -> Mesh {
         );
         faces.extend_from_slice(&[[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
     }
-    Mesh {
-        source: mesh.source.clone(),
-        vertices,
-        faces,
-        normals: None,
-        colors: None,
-    }
+    Mesh::from_parts(mesh.source.clone(), vertices, faces)
 }
 
 /// Every vertex moved by isotropic Gaussian noise of standard deviation `sigma` per coordinate.
@@ -98,13 +92,7 @@ pub fn with_vertex_noise(mesh: &Mesh, sigma: f64, seed: u64) -> Mesh {
             v + *shift.entry(key).or_insert_with(|| normal3(&mut rng, sigma))
         })
         .collect();
-    Mesh {
-        source: mesh.source.clone(),
-        vertices,
-        faces: mesh.faces.clone(),
-        normals: None,
-        colors: None,
-    }
+    Mesh::from_parts(mesh.source.clone(), vertices, mesh.faces.clone())
 }
 
 /// A point cloud of `n` area-uniform samples of the surface (no faces), each moved by isotropic
@@ -131,13 +119,7 @@ pub fn point_cloud(mesh: &Mesh, n: usize, sigma: f64, seed: u64) -> Result<Mesh>
             }
         })
         .collect();
-    Ok(Mesh {
-        source: mesh.source.clone(),
-        vertices,
-        faces: Vec::new(),
-        normals: None,
-        colors: None,
-    })
+    Ok(Mesh::from_parts(mesh.source.clone(), vertices, Vec::new()))
 }
 
 /// The mesh with every coordinate multiplied by `factor` (a change of unit; normals kept).
@@ -247,13 +229,7 @@ fn cluster(mesh: &Mesh, h: f64) -> Mesh {
             faces.push(g);
         }
     }
-    Mesh {
-        source: mesh.source.clone(),
-        vertices,
-        faces,
-        normals: None,
-        colors: None,
-    }
+    Mesh::from_parts(mesh.source.clone(), vertices, faces)
 }
 
 /// The point minimising xᵀA x − 2 bᵀx (the planes' squared distances) nearest `mean`: a

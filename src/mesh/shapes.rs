@@ -7,16 +7,6 @@ use super::Mesh;
 use nalgebra::{Point3, Vector3};
 use std::f64::consts::TAU;
 
-fn mesh(name: &str, vertices: Vec<Point3<f64>>, faces: Vec<[u32; 3]>) -> Mesh {
-    Mesh {
-        source: name.into(),
-        vertices,
-        faces,
-        normals: None,
-        colors: None,
-    }
-}
-
 /// A regular n-gon prism: circumradius `radius`, height `height`, centred on the origin, axis z.
 /// Symmetry group D_n (D_∞-like for large n); a square prism of height 2·radius·sin(π/4)·… is a cube.
 pub fn prism(n: usize, radius: f64, height: f64) -> Mesh {
@@ -41,7 +31,7 @@ pub fn prism(n: usize, radius: f64, height: f64) -> Mesh {
         f.push([bottom, b1, b0]);
         f.push([top, t0, t1]);
     }
-    mesh(&format!("prism{n}"), v, f)
+    Mesh::from_parts(format!("prism{n}"), v, f)
 }
 
 /// A regular n-gon pyramid: base circumradius `radius` at z = 0, apex at z = `height`.
@@ -63,7 +53,7 @@ pub fn pyramid(n: usize, radius: f64, height: f64) -> Mesh {
         f.push([k, k1, apex]);
         f.push([base, k1, k]);
     }
-    mesh(&format!("pyramid{n}"), v, f)
+    Mesh::from_parts(format!("pyramid{n}"), v, f)
 }
 
 /// An axis-aligned box with half-extents `(a, b, c)`, split into a grid of `div` squares per
@@ -100,7 +90,7 @@ pub fn cuboid(a: f64, b: f64, c: f64, div: usize) -> Mesh {
             }
         }
     }
-    mesh("cuboid", v, f)
+    Mesh::from_parts("cuboid", v, f)
 }
 
 /// An icosphere of radius `radius` with `subdivisions` levels (level 4: 2562 vertices).
@@ -163,7 +153,7 @@ pub fn icosphere(radius: f64, subdivisions: usize) -> Mesh {
         }
         f = next;
     }
-    mesh(
+    Mesh::from_parts(
         "sphere",
         v.into_iter().map(|p| Point3::from(p * radius)).collect(),
         f,
@@ -188,7 +178,7 @@ pub fn asymmetric() -> Mesh {
         v.extend(b.vertices.iter().map(|p| p + c));
         f.extend(b.faces.iter().map(|t| [t[0] + off, t[1] + off, t[2] + off]));
     }
-    mesh("asymmetric", v, f)
+    Mesh::from_parts("asymmetric", v, f)
 }
 
 /// The bundled toy assets: (file name, mesh, expected category number).
