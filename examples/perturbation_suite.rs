@@ -119,6 +119,38 @@ fn variants(set: &str) -> Vec<Variant> {
     }
 }
 
+/// Model `id` changed as variant `v` makes it (its per-object seed), the rigid motion it
+/// underwent, and the analysis's symmetry test of it (centroid and diameter with it).
+struct Perturbed {
+    mesh: Mesh,
+    pose: nalgebra::Isometry3<f64>,
+    centroid: nalgebra::Point3<f64>,
+    diameter: f64,
+    test: gpsym::symmetry::SymmetryTest,
+}
+
+fn perturbed(v: &Variant, id: u32, m: &Mesh, seed: u64) -> gpsym::Result<Perturbed> {
+    let (mesh, pose) = (v.make)(m, seed.wrapping_mul(1000) + id as u64)?;
+    let (centroid, _) = mesh.centroid();
+    let diameter = mesh.diameter();
+    let test = gpsym::symmetry::SymmetryTest::new(&mesh, centroid, diameter, 100_000, 4000, 7);
+    Ok(Perturbed {
+        mesh,
+        pose,
+        centroid,
+        diameter,
+        test,
+    })
+}
+
+/// The rows of one variant under its name.
+fn print_rows(v: &Variant, rows: &[String]) {
+    println!("== {}", v.name);
+    for r in rows {
+        println!("{r}");
+    }
+}
+
 /// `--slip`: the slippage shares and noise estimates of every model of one variant.
 fn slip_report(
     v: &Variant,
@@ -126,15 +158,17 @@ fn slip_report(
     reference: &ModelsInfo,
     seed: u64,
 ) -> gpsym::Result<()> {
-    use gpsym::symmetry::SymmetryTest;
     use nalgebra::{Unit, Vector3};
     let rows: Vec<String> = models
         .par_iter()
         .map(|(id, m)| {
-            let (p, pose) = (v.make)(m, seed.wrapping_mul(1000) + *id as u64)?;
-            let (c, _) = p.centroid();
-            let d = p.diameter();
-            let t = SymmetryTest::new(&p, c, d, 100_000, 4000, 7);
+            let Perturbed {
+                mesh: p,
+                pose,
+                centroid: c,
+                diameter: d,
+                test: t,
+            } = perturbed(v, *id, m, seed)?;
             let info = reference.objects.get(id).map(|i| i.transformed(&pose));
             let cont = info
                 .as_ref()
@@ -176,10 +210,7 @@ fn slip_report(
             ))
         })
         .collect::<gpsym::Result<_>>()?;
-    println!("== {}", v.name);
-    for r in rows {
-        println!("{r}");
-    }
+    print_rows(v, &rows);
     Ok(())
 }
 
@@ -191,7 +222,7 @@ fn flip_report(
     reference: &ModelsInfo,
     seed: u64,
 ) -> gpsym::Result<()> {
-    use gpsym::symmetry::SymmetryTest;
+    use gpsym::symmetry::SymmetryCriteria;
     use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
     let rows: Vec<String> = models
         .par_iter()
@@ -201,14 +232,19 @@ fn flip_report(
             Some((id, m, info))
         })
         .map(|(id, m, info)| {
-            let (p, pose) = (v.make)(m, seed.wrapping_mul(1000) + *id as u64)?;
-            let (c, _) = p.centroid();
-            let d = p.diameter();
-            let t = SymmetryTest::new(&p, c, d, 100_000, 4000, 7);
+            let Perturbed {
+                pose,
+                centroid: c,
+                diameter: d,
+                test: t,
+                ..
+            } = perturbed(v, *id, m, seed)?;
             let moved = info.transformed(&pose);
             let sd = moved.symmetries_discrete.unwrap_or_default();
             let mm = &sd[0];
-            let r = Matrix3::new(mm[0], mm[1], mm[2], mm[4], mm[5], mm[6], mm[8], mm[9], mm[10]);
+            let r = Matrix3::new(
+                mm[0], mm[1], mm[2], mm[4], mm[5], mm[6], mm[8], mm[9], mm[10],
+            );
             let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix(&r));
             // The symmetry x -> R x + t fixes the axis line; its point nearest the centroid.
             let scale = v.unit.map_or(1.0, |u| u.to_mm());
@@ -216,29 +252,33 @@ fn flip_report(
             let axis = q.axis().map_or(Vector3::z(), |a| a.into_inner());
             // Solve (I - R) x = t in the least-squares sense for a point on the axis.
             let a = Matrix3::identity() - r;
-            let x = a.pseudo_inverse(1e-9).map_or(Vector3::zeros(), |pi| pi * tr);
+            let x = a
+                .pseudo_inverse(1e-9)
+                .map_or(Vector3::zeros(), |pi| pi * tr);
             let mut off = (x - c.coords) / d;
             off -= axis * axis.dot(&off);
             let s = t.stats(&q, &off);
-            let floor = (4.0 * t.surface_noise).max(if t.spacing_floor > 0.01 { t.spacing_floor } else { 0.0 });
-            let lo = floor.max(0.01);
-            let hi = lo.max(0.04);
-            let med_lim = (2.0 * t.noise_floor).max(0.002).max(0.5 * floor);
+            // The tolerance floor as the analysis sets it (4 × the surface noise, a coarse
+            // cloud's spacing above 1 % d), and the very checks of the discrete test.
+            let floor = (4.0 * t.surface_noise).max(if t.spacing_floor > 0.01 {
+                t.spacing_floor
+            } else {
+                0.0
+            });
+            let checks: Vec<String> = SymmetryCriteria::default()
+                .checks(&s, t.noise_floor, floor)
+                .iter()
+                .map(|k| format!("{} {:.4}/{:.4}", k.criterion, k.value, k.bound))
+                .collect();
             Ok(format!(
-                "obj {id:>2} median {:.4}/{med_lim:.4} moderate {:.3}/0.16 within4 {:.3}/0.92 far {:.3}/0.028 | floor {:.4} off {:.4}",
-                s.median,
-                s.within(hi) - s.within(lo),
-                s.within(hi),
-                1.0 - s.within(0.095),
+                "obj {id:>2} {} | floor {:.4} off {:.4}",
+                checks.join(" "),
                 floor,
                 off.norm()
             ))
         })
         .collect::<gpsym::Result<_>>()?;
-    println!("== {}", v.name);
-    for r in rows {
-        println!("{r}");
-    }
+    print_rows(v, &rows);
     Ok(())
 }
 
