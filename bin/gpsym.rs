@@ -1229,6 +1229,7 @@ fn report_options(a: &AnalysisArgs, meshes: &[Mesh]) -> ReportOptions {
             abs_floor_mm: a.abs_tolerance_mm,
             mm_per_unit: a.unit.map(Unit::to_mm),
             criteria: gpsym::symmetry::SymmetryCriteria::default().scaled(a.tolerance),
+            explain: a.explain,
             ..AnalysisOptions::default()
         },
         gp: GpOptions {
@@ -1239,7 +1240,6 @@ fn report_options(a: &AnalysisArgs, meshes: &[Mesh]) -> ReportOptions {
             ..GpOptions::default()
         },
         unit: a.unit,
-        explain: a.explain,
     }
 }
 

@@ -179,12 +179,12 @@ pub struct AnalyzeReport {
     /// [`certify`](crate::validate::certify).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub certificate: Option<Certificate>,
-    /// With [`ReportOptions::explain`] (`--explain`): why each entry of `symmetries` (same
+    /// With [`AnalysisOptions::explain`] (`--explain`): why each entry of `symmetries` (same
     /// order) was accepted, with the margin of every criterion
     /// ([`crate::symmetry::explain`]).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub symmetry_evidence: Option<Vec<RotationEvidence>>,
-    /// With [`ReportOptions::explain`]: the rejected candidate rotations closest to passing,
+    /// With [`AnalysisOptions::explain`]: the rejected candidate rotations closest to passing,
     /// best margin first, with the criteria that rejected each.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub near_symmetries: Option<Vec<RotationEvidence>>,
@@ -334,8 +334,6 @@ pub struct ReportOptions {
     pub gp: GpOptions,
     /// Unit override (`None` = guess).
     pub unit: Option<Unit>,
-    /// Put the analysis's evidence in the report (`symmetry_evidence`, `near_symmetries`).
-    pub explain: bool,
 }
 
 /// Loads, analyses and reports one mesh file.
@@ -403,10 +401,10 @@ pub fn analyze_mesh(mesh: Mesh, opts: &ReportOptions, t_load_ms: f64) -> Result<
         gp,
         timings_ms,
         certificate: None,
-        symmetry_evidence: opts
+        symmetry_evidence: analysis
             .explain
             .then(|| symmetry.evidence.iter().map(rounded).collect()),
-        near_symmetries: opts
+        near_symmetries: analysis
             .explain
             .then(|| symmetry.near_symmetries.iter().map(rounded).collect()),
     };

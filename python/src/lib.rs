@@ -90,6 +90,7 @@ fn report_options(
     Ok(ReportOptions {
         analysis: AnalysisOptions {
             seed,
+            explain,
             ..AnalysisOptions::default()
         },
         gp: GpOptions {
@@ -98,7 +99,6 @@ fn report_options(
             ..GpOptions::default()
         },
         unit,
-        explain,
     })
 }
 

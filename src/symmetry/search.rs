@@ -253,6 +253,10 @@ pub struct AnalysisOptions {
     pub abs_floor_mm: Option<f64>,
     /// Millimetres per mesh unit (`--unit`); used only by `abs_floor_mm`.
     pub mm_per_unit: Option<f64>,
+    /// Collect the evidence of every decision ([`SymmetryAnalysis::evidence`] and
+    /// [`SymmetryAnalysis::near_symmetries`]; `--explain`); off by default, it costs a full
+    /// test of each rotation it reports.
+    pub explain: bool,
 }
 
 impl Default for AnalysisOptions {
@@ -268,6 +272,7 @@ impl Default for AnalysisOptions {
             noise_factor: 4.0,
             abs_floor_mm: None,
             mm_per_unit: None,
+            explain: false,
         }
     }
 }
@@ -311,10 +316,12 @@ pub struct SymmetryAnalysis {
     pub surface_noise: f64,
     /// The tolerance floor the criteria used (units of d; see [`AnalysisOptions::rel_floor`]).
     pub tolerance_floor: f64,
-    /// Why each axis of `axes` (same order) was accepted: its generator's checks and margins
-    /// (a continuous axis: a generic angle and the slippage share).
+    /// With [`AnalysisOptions::explain`] (else empty): why each axis of `axes` (same order) was
+    /// accepted, its generator's checks and margins (a continuous axis: a generic angle and the
+    /// slippage share).
     pub evidence: Vec<RotationEvidence>,
-    /// The rejected candidates closest to passing, best margin first (at most 8): the
+    /// With [`AnalysisOptions::explain`] (else empty): the rejected candidates closest to
+    /// passing, best margin first (at most 8): the
     /// screened seed directions whose refinement found no symmetry, and each finite axis's
     /// next order up (2n).
     pub near_symmetries: Vec<RotationEvidence>,
@@ -431,12 +438,14 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
         detections
     };
     let mut analysis = ctx.assemble(mesh, centroid, centroid_kind, diameter, detections)?;
-    analysis.evidence = analysis
-        .axes
-        .iter()
-        .map(|a| ctx.axis_evidence(&analysis, a))
-        .collect();
-    analysis.near_symmetries = ctx.near_symmetries(&analysis, &rejected_seeds);
+    if opts.explain {
+        analysis.evidence = analysis
+            .axes
+            .iter()
+            .map(|a| ctx.axis_evidence(&analysis, a))
+            .collect();
+        analysis.near_symmetries = ctx.near_symmetries(&analysis, &rejected_seeds);
+    }
     Ok(analysis)
 }
 
@@ -1090,26 +1099,26 @@ impl Ctx<'_> {
         let slip = self
             .test
             .slip_share(&line.dir, &line.offset, crit.slip_angle_deg.to_radians());
-        let continuous = match slip {
-            Some(slip) => {
-                slip <= crit.max_slip_share
-                    && generic.iter().all(|&a| {
-                        self.continuous_stats(&Self::rot(&line, a), &line.offset)
-                            .is_some()
-                    })
-            }
-            None => generic.iter().all(|&a| {
-                self.pass_stats(&Self::rot(&line, a), &line.offset)
-                    .is_some()
-            }),
+        // The generic angles' statistics, when every one passes (the first one's mean is the
+        // residual of a continuous detection).
+        let generic_stats: Option<Vec<TestStats>> = match slip {
+            Some(slip) if slip <= crit.max_slip_share => generic
+                .iter()
+                .map(|&a| self.continuous_stats(&Self::rot(&line, a), &line.offset))
+                .collect(),
+            Some(_) => None,
+            None => generic
+                .iter()
+                .map(|&a| self.pass_stats(&Self::rot(&line, a), &line.offset))
+                .collect(),
         };
-        if !continuous {
+        let Some(generic_stats) = generic_stats else {
             return self.decide_finite_order(line, slip.is_none());
-        }
+        };
         let as_continuous = Detection {
             line,
             order: None,
-            residual: self.stats(&Self::rot(&line, generic[0]), &line.offset).mean,
+            residual: generic_stats[0].mean,
             provisional: false,
         };
         let Some(n) = self.high_order_beating_half_step(&line) else {
