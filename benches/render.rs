@@ -40,7 +40,7 @@ fn bench_render(c: &mut Criterion) {
                 cell_mm: 10.0,
             },
         };
-        let name = format!("render 640x480 tless obj {id} ({} faces)", mesh.faces.len());
+        let name = format!("render 640x480 tless obj {id} ({} faces)", mesh.faces().len());
         c.bench_function(&name, |b| {
             b.iter(|| render(std::slice::from_ref(&obj), &cam, &opts).unwrap())
         });

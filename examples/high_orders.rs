@@ -26,8 +26,8 @@ fn perturbed(mesh: &Mesh, variant: &str, seed: u64) -> anyhow::Result<Mesh> {
     let d = mesh.diameter();
     Ok(match variant {
         "clean" => mesh.clone(),
-        "pose" => posed(mesh, seed, d).0,
-        "noise" => with_vertex_noise(&subdivided(&subdivided(mesh)), 0.003 * d, seed),
+        "pose" => posed(mesh, seed, d)?.0,
+        "noise" => with_vertex_noise(&subdivided(&subdivided(mesh)), 0.003 * d, seed)?,
         "cloud" => point_cloud(mesh, 30_000, 0.001 * d, seed)?,
         other => anyhow::bail!("unknown --variant {other} (clean, pose, noise, cloud)"),
     })

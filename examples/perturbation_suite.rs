@@ -53,7 +53,7 @@ fn noise_pct(pct: f64) -> Variant {
         make: Box::new(move |m, seed| {
             let sigma = pct / 100.0 * m.diameter();
             Ok((
-                perturb::with_vertex_noise(m, sigma, seed),
+                perturb::with_vertex_noise(m, sigma, seed)?,
                 Isometry3::identity(),
             ))
         }),
@@ -67,12 +67,12 @@ fn in_unit(name: &str, unit: Unit, sigma_mm: f64) -> Variant {
         name: name.into(),
         make: Box::new(move |m, seed| {
             let noisy = if sigma_mm > 0.0 {
-                perturb::with_vertex_noise(m, sigma_mm, seed)
+                perturb::with_vertex_noise(m, sigma_mm, seed)?
             } else {
                 m.clone()
             };
             Ok((
-                perturb::scaled(&noisy, 1.0 / unit.to_mm()),
+                perturb::scaled(&noisy, 1.0 / unit.to_mm())?,
                 Isometry3::identity(),
             ))
         }),
@@ -332,8 +332,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let results: Vec<(u32, gpsym::report::Analysed, Isometry3<f64>)> = models
             .par_iter()
             .map(|(id, m)| {
-                let (mut p, pose) = (v.make)(m, seed.wrapping_mul(1000) + *id as u64)?;
-                p.source = format!("obj_{id:06}.ply").into();
+                let (p, pose) = (v.make)(m, seed.wrapping_mul(1000) + *id as u64)?;
+                let p = p.with_source(format!("obj_{id:06}.ply"));
                 Ok((*id, analyze_mesh(p, &opts, 0.0)?, pose))
             })
             .collect::<gpsym::Result<_>>()?;

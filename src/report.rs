@@ -374,11 +374,11 @@ pub fn analyze_mesh(mesh: Mesh, opts: &ReportOptions, t_load_ms: f64) -> Result<
             .collect(),
     };
     let report = AnalyzeReport {
-        source: mesh.source.display().to_string(),
+        source: mesh.source().display().to_string(),
         unit,
         unit_guessed,
-        n_vertices: mesh.vertices.len(),
-        n_faces: mesh.faces.len(),
+        n_vertices: mesh.vertices().len(),
+        n_faces: mesh.faces().len(),
         centroid: arr(&symmetry.centroid.coords).map(r9),
         centroid_kind: symmetry.centroid_kind,
         diameter: r9(symmetry.diameter),

@@ -407,7 +407,7 @@ pub fn synthesize(
             }
             let mesh_to_mm = Unit::guess(mesh.diameter()).to_mm();
             let radius_mm = mesh
-                .vertices
+                .vertices()
                 .iter()
                 .map(|v| v.coords.norm())
                 .fold(0.0, f64::max)

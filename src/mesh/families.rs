@@ -93,7 +93,7 @@ fn merge(name: &str, parts: Vec<Mesh>) -> Mesh {
 }
 
 fn moved(m: &Mesh, rotation: UnitQuaternion<f64>, t: Vector3<f64>) -> Mesh {
-    m.transformed(&Isometry3::from_parts(Translation3::from(t), rotation))
+    m.moved_by(&Isometry3::from_parts(Translation3::from(t), rotation))
 }
 
 fn about_z(angle_rad: f64) -> UnitQuaternion<f64> {

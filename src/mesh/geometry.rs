@@ -1,9 +1,16 @@
 //! Shape quantities: area-weighted sampling, centroid, diameter, principal axes.
+//!
+//! The exact geometry is parry3d's (in its f64 build, like the meshes): the convex hull behind
+//! the diameter, the half-edge topology behind closedness, the mass properties behind the
+//! volume centroid.
 
 use super::Mesh;
 use nalgebra::{Matrix3, Point3, SymmetricEigen, Unit, Vector3};
+use parry3d_f64::mass_properties::MassProperties;
+use parry3d_f64::math::Vector as ParryVector;
+use parry3d_f64::shape::{TriMesh, TriMeshFlags};
+use parry3d_f64::transformation::try_convex_hull;
 use rand::{Rng, SeedableRng};
-use std::collections::HashMap;
 
 /// Deterministic surface samples of a mesh (or the points of a point cloud).
 #[derive(Debug, Clone)]
@@ -73,19 +80,62 @@ impl Mesh {
         SurfaceSamples { points, normals }
     }
 
-    /// True when every undirected edge is shared by exactly two faces (a closed surface).
+    /// True when the surface is closed: after merging vertices at identical positions (a textured
+    /// mesh duplicates them along its UV seams) and dropping degenerate triangles, every edge is
+    /// shared by exactly two consistently oriented faces (parry3d's half-edge topology).
     pub fn is_closed(&self) -> bool {
+        self.closed_surface().is_some()
+    }
+
+    /// The welded mesh when it is closed ([`Mesh::is_closed`]), as parry3d builds it.
+    fn closed_surface(&self) -> Option<TriMesh> {
         if self.faces.is_empty() {
-            return false;
+            return None;
         }
-        let mut edges: HashMap<(u32, u32), u32> = HashMap::with_capacity(self.faces.len() * 2);
-        for f in &self.faces {
-            for k in 0..3 {
-                let (a, b) = (f[k], f[(k + 1) % 3]);
-                *edges.entry((a.min(b), a.max(b))).or_insert(0) += 1;
-            }
+        let flags = TriMeshFlags::MERGE_DUPLICATE_VERTICES
+            | TriMeshFlags::DELETE_DEGENERATE_TRIANGLES
+            | TriMeshFlags::HALF_EDGE_TOPOLOGY;
+        let welded = TriMesh::with_flags(to_parry_points(&self.vertices), self.faces.clone(), flags)
+            .ok()?;
+        // A non-manifold or inconsistently oriented mesh has no topology; a border half-edge
+        // has no twin.
+        let closed = welded
+            .topology()
+            .is_some_and(|t| t.half_edges.iter().all(|h| h.twin != u32::MAX));
+        closed.then_some(welded)
+    }
+
+    /// The volume, centroid and inertia of the enclosed solid (unit density), from parry3d's
+    /// exact mass properties; `None` unless the mesh is closed ([`Mesh::is_closed`]) and
+    /// encloses a volume.
+    pub fn volume_properties(&self) -> Option<VolumeProperties> {
+        let welded = self.closed_surface()?;
+        // Relative to a vertex: the volume integral stays well conditioned far from the origin.
+        let o = self.vertices[0].coords;
+        let shifted: Vec<ParryVector> = welded
+            .vertices()
+            .iter()
+            .map(|v| ParryVector::new(v.x - o.x, v.y - o.y, v.z - o.z))
+            .collect();
+        let mass = MassProperties::from_trimesh(1.0, &shifted, welded.indices());
+        let volume = mass.mass();
+        if !(volume.is_finite() && volume > 1e-12 * self.bounding_box_diagonal().powi(3)) {
+            return None;
         }
-        edges.values().all(|&c| c == 2)
+        let c = mass.local_com;
+        let frame = mass.principal_inertia_local_frame;
+        let axis = |v: ParryVector| Unit::new_normalize(Vector3::new(v.x, v.y, v.z));
+        let inertia = mass.principal_inertia();
+        Some(VolumeProperties {
+            volume,
+            centroid: Point3::new(c.x, c.y, c.z) + o,
+            principal_inertia: [inertia.x, inertia.y, inertia.z],
+            principal_axes: [
+                axis(frame * ParryVector::X),
+                axis(frame * ParryVector::Y),
+                axis(frame * ParryVector::Z),
+            ],
+        })
     }
 
     /// Signed enclosed volume (meaningful for closed, consistently oriented meshes).
@@ -110,22 +160,11 @@ impl Mesh {
                 CentroidKind::PointMean,
             );
         }
-        // Work relative to a vertex to keep the volume integral well conditioned.
-        let o = self.vertices[0].coords;
-        if self.is_closed() {
-            let mut vol = 0.0;
-            let mut moment = Vector3::zeros();
-            for f in &self.faces {
-                let [a, b, c] = self.triangle(f);
-                let (a, b, c) = (a.coords - o, b.coords - o, c.coords - o);
-                let v = a.dot(&b.cross(&c)) / 6.0;
-                vol += v;
-                moment += v * (a + b + c) / 4.0;
-            }
-            if vol.abs() > 1e-12 * self.bounding_box_diagonal().powi(3) {
-                return (Point3::from(moment / vol + o), CentroidKind::Volume);
-            }
+        if let Some(solid) = self.volume_properties() {
+            return (solid.centroid, CentroidKind::Volume);
         }
+        // Relative to a vertex, for the conditioning far from the origin.
+        let o = self.vertices[0].coords;
         let mut area = 0.0;
         let mut moment = Vector3::zeros();
         for f in &self.faces {
@@ -154,39 +193,51 @@ impl Mesh {
         (hi - lo).norm()
     }
 
-    /// The largest distance between two vertices (BOP's `diameter`).
+    /// The largest distance between two vertices (BOP's `diameter`), exactly: the farthest pair
+    /// of the convex hull's vertices (parry3d), every pair compared for hulls of up to
+    /// [`EXACT_PAIRS_MAX`] vertices. A larger hull (a dense scan of a round object) is searched
+    /// among the vertices extreme along 2 × 4096 directions, each then moved to its farthest
+    /// hull vertex until no pair grows: exact in practice, and never below
+    /// cos(1.2°) ≈ 0.9998 of the diameter.
     ///
-    /// Exact pairs are searched among the vertices extreme along 2 × 512 directions, which holds
-    /// both ends of the diameter for any practical mesh; cost O(n · 512) instead of O(n²).
+    /// ```
+    /// let cube = gpsym::mesh::shapes::cuboid(0.5, 1.0, 1.0, 1); // half-extents: 1 × 2 × 2
+    /// approx::assert_relative_eq!(cube.diameter(), 3.0, epsilon = 1e-12);
+    /// ```
     pub fn diameter(&self) -> f64 {
-        let dirs = crate::so3::fibonacci_sphere(512);
-        let mut extreme: Vec<usize> = Vec::with_capacity(dirs.len() * 2);
-        for d in &dirs {
-            let (mut imin, mut imax) = (0usize, 0usize);
-            let (mut vmin, mut vmax) = (f64::INFINITY, f64::NEG_INFINITY);
-            for (i, v) in self.vertices.iter().enumerate() {
-                let s = v.coords.dot(d);
-                if s < vmin {
-                    vmin = s;
-                    imin = i;
-                }
-                if s > vmax {
-                    vmax = s;
-                    imax = i;
-                }
-            }
-            extreme.push(imin);
-            extreme.push(imax);
+        let hull = hull_vertices(&self.vertices);
+        let points = hull.as_deref().unwrap_or(&self.vertices);
+        if points.len() <= EXACT_PAIRS_MAX {
+            farthest_pair_exact(points)
+        } else {
+            farthest_pair_from_extremes(points)
         }
-        extreme.sort_unstable();
-        extreme.dedup();
-        let mut best = 0.0f64;
-        for (k, &i) in extreme.iter().enumerate() {
-            for &j in &extreme[k + 1..] {
-                best = best.max((self.vertices[i] - self.vertices[j]).norm_squared());
+    }
+
+    /// The principal axes of the surface about `center`, from its exact area-weighted second
+    /// moments (a triangle's is A/12 · (Σ vᵢvᵢᵀ + (Σ vᵢ)(Σ vᵢ)ᵀ), vᵢ relative to `center`), or
+    /// of the points of a point cloud. The surface's, not the solid's: a point cloud of the
+    /// surface has the same ones, so a mesh and its scan are searched about the same axes.
+    pub fn principal_axes(&self, center: &Point3<f64>) -> PrincipalAxes {
+        let mut moment = Matrix3::zeros();
+        let mut weight = 0.0;
+        if self.is_point_cloud() {
+            for p in &self.vertices {
+                let d = p - center;
+                moment += d * d.transpose();
+            }
+            weight = self.vertices.len() as f64;
+        } else {
+            for f in &self.faces {
+                let [a, b, c] = self.triangle(f).map(|v| v - center);
+                let area = 0.5 * (b - a).cross(&(c - a)).norm();
+                let s = a + b + c;
+                moment += (a * a.transpose() + b * b.transpose() + c * c.transpose() + s * s.transpose())
+                    * (area / 12.0);
+                weight += area;
             }
         }
-        best.sqrt()
+        principal_axes_of(moment / weight.max(f64::MIN_POSITIVE))
     }
 }
 
@@ -211,30 +262,241 @@ impl SurfaceSamples {
             cov += d * d.transpose();
         }
         cov /= self.points.len().max(1) as f64;
-        let eig = SymmetricEigen::new(cov);
-        let mut idx = [0usize, 1, 2];
-        idx.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
-        let col = |i: usize| {
-            Vector3::new(
-                eig.eigenvectors[(0, i)],
-                eig.eigenvectors[(1, i)],
-                eig.eigenvectors[(2, i)],
-            )
-        };
-        let a0 = col(idx[0]);
-        let a1 = col(idx[1]);
-        let a2 = a0.cross(&a1);
-        PrincipalAxes {
-            variances: [
-                eig.eigenvalues[idx[0]],
-                eig.eigenvalues[idx[1]],
-                eig.eigenvalues[idx[2]],
+        principal_axes_of(cov)
+    }
+}
+
+/// The eigen-frame of a second-moment matrix, variances ascending, right-handed.
+fn principal_axes_of(cov: Matrix3<f64>) -> PrincipalAxes {
+    let eig = SymmetricEigen::new(cov);
+    let mut idx = [0usize, 1, 2];
+    idx.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+    let col = |i: usize| {
+        Vector3::new(
+            eig.eigenvectors[(0, i)],
+            eig.eigenvectors[(1, i)],
+            eig.eigenvectors[(2, i)],
+        )
+    };
+    let a0 = col(idx[0]);
+    let a1 = col(idx[1]);
+    let a2 = a0.cross(&a1);
+    PrincipalAxes {
+        variances: [
+            eig.eigenvalues[idx[0]],
+            eig.eigenvalues[idx[1]],
+            eig.eigenvalues[idx[2]],
+        ],
+        axes: [
+            Unit::new_normalize(a0),
+            Unit::new_normalize(a1),
+            Unit::new_normalize(a2),
+        ],
+    }
+}
+
+/// The volume properties of a closed mesh ([`Mesh::volume_properties`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct VolumeProperties {
+    /// The enclosed volume, in the mesh unit cubed.
+    pub volume: f64,
+    /// The centroid of the enclosed volume.
+    pub centroid: Point3<f64>,
+    /// The principal moments of inertia about the centroid, at unit density.
+    pub principal_inertia: [f64; 3],
+    /// The principal axes matching `principal_inertia`.
+    pub principal_axes: [Unit<Vector3<f64>>; 3],
+}
+
+/// The most hull vertices [`Mesh::diameter`] compares pairwise (≈ 2 · 10⁸ pairs at most).
+pub const EXACT_PAIRS_MAX: usize = 20_000;
+
+fn to_parry_points(points: &[Point3<f64>]) -> Vec<ParryVector> {
+    points
+        .iter()
+        .map(|p| ParryVector::new(p.x, p.y, p.z))
+        .collect()
+}
+
+/// The vertices of the convex hull of `points`, or `None` when parry3d cannot build one (fewer
+/// than 4 points, all coplanar) and every point must be compared.
+fn hull_vertices(points: &[Point3<f64>]) -> Option<Vec<Point3<f64>>> {
+    let input = to_parry_points(points);
+    // parry3d reports degenerate input as an error, but near-degenerate input has made its
+    // quickhull panic in the past; a failed hull only costs the exact fallback.
+    let hull = std::panic::catch_unwind(|| try_convex_hull(&input)).ok()?.ok()?;
+    let vertices: Vec<Point3<f64>> = hull.0.iter().map(|v| Point3::new(v.x, v.y, v.z)).collect();
+    (vertices.len() >= 2).then_some(vertices)
+}
+
+/// The largest distance between two of `points`, every pair compared (pairs that cannot beat
+/// the best so far, by their distances from the centre of the bounding box, are skipped).
+fn farthest_pair_exact(points: &[Point3<f64>]) -> f64 {
+    let Some(first) = points.first() else {
+        return 0.0;
+    };
+    let (lo, hi) = points
+        .iter()
+        .fold((*first, *first), |(lo, hi), p| (lo.inf(p), hi.sup(p)));
+    let centre = nalgebra::center(&lo, &hi);
+    let mut by_radius: Vec<(f64, Point3<f64>)> =
+        points.iter().map(|p| ((p - centre).norm(), *p)).collect();
+    by_radius.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let mut best_sq = 0.0f64;
+    for (i, (ri, pi)) in by_radius.iter().enumerate() {
+        // |pᵢ − pⱼ| ≤ rᵢ + rⱼ: nothing left can beat the best once the largest sum cannot.
+        if (ri + by_radius[0].0).powi(2) <= best_sq {
+            break;
+        }
+        for (rj, pj) in &by_radius[i + 1..] {
+            if (ri + rj).powi(2) <= best_sq {
+                break;
+            }
+            best_sq = best_sq.max((pi - pj).norm_squared());
+        }
+    }
+    best_sq.sqrt()
+}
+
+/// The farthest pair among the points extreme along 2 × 4096 directions (their covering radius
+/// is below 1.2°, hence the bound cos 1.2°), then grown: the pair's ends move to their farthest
+/// points while the pair gets longer.
+fn farthest_pair_from_extremes(points: &[Point3<f64>]) -> f64 {
+    use rayon::prelude::*;
+    let key = |i: usize, d: &Vector3<f64>| points[i].coords.dot(d);
+    let mut extreme: Vec<usize> = crate::so3::fibonacci_sphere(4096)
+        .par_iter()
+        .flat_map_iter(|d| {
+            let lo = (0..points.len()).min_by(|&a, &b| key(a, d).total_cmp(&key(b, d)));
+            let hi = (0..points.len()).max_by(|&a, &b| key(a, d).total_cmp(&key(b, d)));
+            lo.into_iter().chain(hi)
+        })
+        .collect();
+    extreme.sort_unstable();
+    extreme.dedup();
+    let candidates: Vec<Point3<f64>> = extreme.iter().map(|&i| points[i]).collect();
+    let mut best_sq = farthest_pair_exact(&candidates).powi(2);
+    let farthest_from = |p: &Point3<f64>| {
+        points
+            .par_iter()
+            .map(|q| ((q - p).norm_squared(), *q))
+            .reduce(|| (0.0, *p), |a, b| if b.0 > a.0 { b } else { a })
+    };
+    // Start from the candidate whose farthest point is farthest: a double normal of the hull.
+    let Some(mut end) = candidates
+        .iter()
+        .max_by(|a, b| (*a - candidates[0]).norm_squared().total_cmp(&(*b - candidates[0]).norm_squared()))
+        .copied()
+    else {
+        return 0.0;
+    };
+    loop {
+        let (d_sq, next) = farthest_from(&end);
+        if d_sq <= best_sq {
+            break;
+        }
+        best_sq = d_sq;
+        end = next;
+    }
+    best_sq.sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::shapes;
+    use approx::assert_relative_eq;
+
+    /// `mesh` as a triangle soup: every face with its own three vertices, as a textured mesh
+    /// duplicates them along its UV seams.
+    fn unwelded(mesh: &Mesh) -> Mesh {
+        let vertices: Vec<Point3<f64>> = mesh.faces.iter().flat_map(|f| mesh.triangle(f)).collect();
+        let faces = (0..mesh.faces.len() as u32)
+            .map(|i| [3 * i, 3 * i + 1, 3 * i + 2])
+            .collect();
+        Mesh::from_parts("soup", vertices, faces)
+    }
+
+    /// Closedness counted edges by vertex index, so a closed mesh with seams was open and got
+    /// its surface centroid, not its volume centroid.
+    #[test]
+    fn seams_do_not_open_a_closed_mesh() {
+        let pyramid = shapes::pyramid(5, 1.0, 2.0);
+        let soup = unwelded(&pyramid);
+        assert!(pyramid.is_closed() && soup.is_closed());
+        let (c, kind) = soup.centroid();
+        assert_eq!(kind, CentroidKind::Volume);
+        // A pyramid's volume centroid is a quarter of the height above the base.
+        let (c0, _) = pyramid.centroid();
+        assert_relative_eq!(c, c0, epsilon = 1e-12);
+        let mut open = pyramid.clone();
+        open.faces.pop();
+        assert!(!open.is_closed());
+        assert_eq!(open.centroid().1, CentroidKind::Surface);
+    }
+
+    #[test]
+    fn volume_properties_of_a_box() {
+        let (a, b, c) = (1.0, 2.0, 4.0);
+        let solid = shapes::cuboid(a / 2.0, b / 2.0, c / 2.0, 2).volume_properties().expect("closed");
+        assert_relative_eq!(solid.volume, a * b * c, epsilon = 1e-9);
+        assert_relative_eq!(solid.centroid, Point3::origin(), epsilon = 1e-9);
+        let mut moments = solid.principal_inertia;
+        moments.sort_by(f64::total_cmp);
+        let m = a * b * c / 12.0;
+        let expected = [m * (a * a + b * b), m * (a * a + c * c), m * (b * b + c * c)];
+        for (got, want) in moments.iter().zip(expected) {
+            assert_relative_eq!(*got, want, epsilon = 1e-9);
+        }
+    }
+
+    /// The exact diameter on a hull too large for every pair (a round scan) agrees with the
+    /// brute force over all points.
+    #[test]
+    fn diameter_of_a_large_hull_matches_brute_force() {
+        // Points on a round surface are all hull vertices.
+        let points = crate::so3::fibonacci_sphere(EXACT_PAIRS_MAX + 5000)
+            .into_iter()
+            .map(|d| Point3::from(Vector3::new(1.0 * d.x, 0.8 * d.y, 0.7 * d.z)))
+            .collect();
+        let cloud = Mesh::from_parts("ellipsoid", points, Vec::new());
+        let hull = hull_vertices(&cloud.vertices).expect("hull");
+        assert!(hull.len() > EXACT_PAIRS_MAX, "{} hull vertices", hull.len());
+        let mut brute = 0.0f64;
+        for (i, p) in cloud.vertices.iter().enumerate() {
+            for q in &cloud.vertices[i + 1..] {
+                brute = brute.max((p - q).norm_squared());
+            }
+        }
+        assert_relative_eq!(cloud.diameter(), brute.sqrt(), epsilon = 1e-12);
+    }
+
+    #[test]
+    fn diameter_of_coplanar_points_falls_back_to_every_pair() {
+        let square = Mesh::from_parts(
+            "square",
+            vec![
+                Point3::new(0.0, 0.0, 0.0),
+                Point3::new(3.0, 0.0, 0.0),
+                Point3::new(3.0, 4.0, 0.0),
+                Point3::new(0.0, 4.0, 0.0),
             ],
-            axes: [
-                Unit::new_normalize(a0),
-                Unit::new_normalize(a1),
-                Unit::new_normalize(a2),
-            ],
+            vec![[0, 1, 2], [0, 2, 3]],
+        );
+        assert_relative_eq!(square.diameter(), 5.0, epsilon = 1e-12);
+    }
+
+    /// The exact surface moments agree with those of many surface samples.
+    #[test]
+    fn exact_principal_axes_match_the_sampled_ones() {
+        let box_mesh = shapes::cuboid(1.0, 2.0, 4.0, 1);
+        let exact = box_mesh.principal_axes(&Point3::origin());
+        let sampled = box_mesh
+            .sample_surface(200_000, 1)
+            .principal_axes(&Point3::origin());
+        for k in 0..3 {
+            assert_relative_eq!(exact.variances[k], sampled.variances[k], max_relative = 0.02);
+            assert!(exact.axes[k].dot(&sampled.axes[k]).abs() > 0.999);
         }
     }
 }

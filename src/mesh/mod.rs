@@ -31,19 +31,20 @@ use std::path::{Path, PathBuf};
 /// and (1e100)² summed over any realistic number of points stays far below f64's 1.8e308.
 pub const MAX_COORDINATE: f64 = 1e100;
 
-/// A triangle mesh, or a point cloud when `faces` is empty.
+/// A triangle mesh, or a point cloud when it has no faces.
+///
+/// Every `Mesh` outside this module is valid (parse, don't validate): its constructors
+/// ([`Mesh::new`], [`Mesh::load`], [`Mesh::from_bytes`], [`Mesh::with_vertices`]) check at least
+/// one vertex, finite coordinates below [`MAX_COORDINATE`], face indices in range, a non-zero
+/// extent and (with faces) a non-zero area, and its fields are private, so no analysis meets an
+/// empty or inconsistent mesh.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mesh {
-    /// The file it was read from (or a label for generated meshes).
-    pub source: PathBuf,
-    /// Vertex positions, in the file's unit.
-    pub vertices: Vec<Point3<f64>>,
-    /// Triangles as vertex indices (polygons are fan-triangulated on load). Empty for point clouds.
-    pub faces: Vec<[u32; 3]>,
-    /// Per-vertex normals, when the file has them.
-    pub normals: Option<Vec<Vector3<f64>>>,
-    /// Per-vertex colours, when the file has them.
-    pub colors: Option<Vec<[u8; 3]>>,
+    source: PathBuf,
+    vertices: Vec<Point3<f64>>,
+    faces: Vec<[u32; 3]>,
+    normals: Option<Vec<Vector3<f64>>>,
+    colors: Option<Vec<[u8; 3]>>,
 }
 
 /// The mesh file formats gpsym reads.
@@ -99,6 +100,63 @@ impl Mesh {
         }
     }
 
+    /// The file it was read from (or a label for generated meshes).
+    pub fn source(&self) -> &Path {
+        &self.source
+    }
+
+    /// Vertex positions, in the file's unit.
+    pub fn vertices(&self) -> &[Point3<f64>] {
+        &self.vertices
+    }
+
+    /// Triangles as vertex indices (polygons are fan-triangulated on load). Empty for point
+    /// clouds.
+    pub fn faces(&self) -> &[[u32; 3]] {
+        &self.faces
+    }
+
+    /// Per-vertex normals, when the file has them.
+    pub fn normals(&self) -> Option<&[Vector3<f64>]> {
+        self.normals.as_deref()
+    }
+
+    /// Per-vertex colours, when the file has them.
+    pub fn colors(&self) -> Option<&[[u8; 3]]> {
+        self.colors.as_deref()
+    }
+
+    /// The same mesh under another source label.
+    pub fn with_source(mut self, source: impl Into<PathBuf>) -> Mesh {
+        self.source = source.into();
+        self
+    }
+
+    /// The same faces over new vertex positions (one per vertex, in order; normals are kept
+    /// only when the positions are a rigid motion of the old ones, so they are dropped here),
+    /// validated.
+    pub fn with_vertices(&self, vertices: Vec<Point3<f64>>) -> Result<Mesh> {
+        if vertices.len() != self.vertices.len() {
+            return Err(Error::mesh(
+                &self.source,
+                MeshProblem::Io(format!(
+                    "{} new vertex positions for {} vertices",
+                    vertices.len(),
+                    self.vertices.len()
+                )),
+            ));
+        }
+        let mesh = Mesh {
+            source: self.source.clone(),
+            vertices,
+            faces: self.faces.clone(),
+            normals: None,
+            colors: self.colors.clone(),
+        };
+        mesh.validate()?;
+        Ok(mesh)
+    }
+
     /// Reads and validates a mesh or point-cloud file; the format comes from the extension.
     pub fn load(path: impl AsRef<Path>) -> Result<Mesh> {
         let path = path.as_ref();
@@ -117,8 +175,7 @@ impl Mesh {
         Ok(mesh)
     }
 
-    /// Parses PLY or PCD bytes (not validated beyond what parsing needs; see [`Mesh::validate`]).
-    /// `path` is only used in error messages.
+    /// Parses and validates PLY or PCD bytes. `path` is only used in error messages.
     pub fn from_bytes(bytes: &[u8], format: Format, path: &Path) -> Result<Mesh> {
         let parsed = match format {
             Format::Ply => ply::parse_ply(bytes),
@@ -127,6 +184,7 @@ impl Mesh {
         };
         let mut mesh = parsed.map_err(|p| Error::mesh(path, p))?;
         mesh.source = path.to_path_buf();
+        mesh.validate()?;
         Ok(mesh)
     }
 
@@ -137,7 +195,7 @@ impl Mesh {
 
     /// Checks the invariants every analysis relies on: at least one vertex, finite coordinates,
     /// face indices in range, non-zero extent and (for meshes) non-zero surface area.
-    pub fn validate(&self) -> Result<()> {
+    pub(crate) fn validate(&self) -> Result<()> {
         let fail = |p| Err(Error::mesh(&self.source, p));
         if self.vertices.is_empty() {
             return fail(MeshProblem::NoVertices);
@@ -196,8 +254,16 @@ impl Mesh {
             .sum()
     }
 
-    /// The mesh with every vertex mapped by `iso` (normals rotated).
-    pub fn transformed(&self, iso: &nalgebra::Isometry3<f64>) -> Mesh {
+    /// The mesh with every vertex mapped by `iso` (normals rotated), validated: an isometry
+    /// with a non-finite or huge translation is an error, not a mesh.
+    pub fn transformed(&self, iso: &nalgebra::Isometry3<f64>) -> Result<Mesh> {
+        let moved = self.moved_by(iso);
+        moved.validate()?;
+        Ok(moved)
+    }
+
+    /// [`Mesh::transformed`] without the check, for the crate's generators.
+    pub(crate) fn moved_by(&self, iso: &nalgebra::Isometry3<f64>) -> Mesh {
         Mesh {
             source: self.source.clone(),
             vertices: self.vertices.iter().map(|v| iso * v).collect(),

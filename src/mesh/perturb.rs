@@ -48,9 +48,9 @@ pub fn random_pose(seed: u64, max_translation: f64) -> Isometry3<f64> {
 }
 
 /// The mesh moved by [`random_pose`]`(seed, max_translation)`, and that pose.
-pub fn posed(mesh: &Mesh, seed: u64, max_translation: f64) -> (Mesh, Isometry3<f64>) {
+pub fn posed(mesh: &Mesh, seed: u64, max_translation: f64) -> Result<(Mesh, Isometry3<f64>)> {
     let pose = random_pose(seed, max_translation);
-    (mesh.transformed(&pose), pose)
+    Ok((mesh.transformed(&pose)?, pose))
 }
 
 /// Every triangle split into four at its edge midpoints (no smoothing: the surface is unchanged,
@@ -80,8 +80,13 @@ pub fn subdivided(mesh: &Mesh) -> Mesh {
 /// Every vertex moved by isotropic Gaussian noise of standard deviation `sigma` per coordinate.
 /// Vertices at the same position (the seams of a mesh with per-face normals or texture
 /// coordinates) get the same displacement, so the surface stays closed. Normals are dropped
-/// (they no longer match the surface).
-pub fn with_vertex_noise(mesh: &Mesh, sigma: f64, seed: u64) -> Mesh {
+/// (they no longer match the surface). An error for a negative or non-finite `sigma`.
+pub fn with_vertex_noise(mesh: &Mesh, sigma: f64, seed: u64) -> Result<Mesh> {
+    if !(sigma.is_finite() && sigma >= 0.0) {
+        return Err(Error::InvalidOption(format!(
+            "vertex noise σ must be finite and ≥ 0, not {sigma}"
+        )));
+    }
     let mut rng = Pcg64Mcg::seed_from_u64(seed);
     let mut shift: HashMap<[u64; 3], Vector3<f64>> = HashMap::with_capacity(mesh.vertices.len());
     let vertices = mesh
@@ -92,7 +97,7 @@ pub fn with_vertex_noise(mesh: &Mesh, sigma: f64, seed: u64) -> Mesh {
             v + *shift.entry(key).or_insert_with(|| normal3(&mut rng, sigma))
         })
         .collect();
-    Mesh::from_parts(mesh.source.clone(), vertices, mesh.faces.clone())
+    mesh.with_vertices(vertices)
 }
 
 /// A point cloud of `n` area-uniform samples of the surface (no faces), each moved by isotropic
@@ -122,13 +127,21 @@ pub fn point_cloud(mesh: &Mesh, n: usize, sigma: f64, seed: u64) -> Result<Mesh>
     Ok(Mesh::from_parts(mesh.source.clone(), vertices, Vec::new()))
 }
 
-/// The mesh with every coordinate multiplied by `factor` (a change of unit; normals kept).
-pub fn scaled(mesh: &Mesh, factor: f64) -> Mesh {
+/// The mesh with every coordinate multiplied by `factor` (a change of unit; normals kept). An
+/// error for a factor that is not finite and positive, or that takes a coordinate past
+/// [`MAX_COORDINATE`](super::MAX_COORDINATE).
+pub fn scaled(mesh: &Mesh, factor: f64) -> Result<Mesh> {
+    if !(factor.is_finite() && factor > 0.0) {
+        return Err(Error::InvalidOption(format!(
+            "a scale factor must be finite and > 0, not {factor}"
+        )));
+    }
     let mut out = mesh.clone();
     for v in out.vertices.iter_mut() {
         v.coords *= factor;
     }
-    out
+    out.validate()?;
+    Ok(out)
 }
 
 /// Vertex clustering (Rossignac & Borrel; representatives after Lindstrom): the vertices are
@@ -302,13 +315,13 @@ impl Perturbation {
     pub fn apply(&self, mesh: &Mesh, seed: u64) -> Result<(Mesh, Isometry3<f64>)> {
         let id = Isometry3::identity();
         Ok(match *self {
-            Perturbation::Pose => posed(mesh, seed, mesh.bounding_box_diagonal()),
+            Perturbation::Pose => posed(mesh, seed, mesh.bounding_box_diagonal())?,
             Perturbation::SubdividedPosed => {
-                posed(&subdivided(mesh), seed, mesh.bounding_box_diagonal())
+                posed(&subdivided(mesh), seed, mesh.bounding_box_diagonal())?
             }
-            Perturbation::VertexNoise(s) => (with_vertex_noise(mesh, s, seed), id),
+            Perturbation::VertexNoise(s) => (with_vertex_noise(mesh, s, seed)?, id),
             Perturbation::Cloud(n, s) => (point_cloud(mesh, n, s, seed)?, id),
-            Perturbation::Scale(f) => (scaled(mesh, f), id),
+            Perturbation::Scale(f) => (scaled(mesh, f)?, id),
             Perturbation::DecimateShare(s) => {
                 let target = ((mesh.faces.len() as f64 * s).round() as usize).max(1);
                 (decimated(mesh, target)?, id)
@@ -330,7 +343,7 @@ mod tests {
         assert_ne!(a, random_pose(4, 10.0));
         assert!(a.translation.vector.amax() <= 10.0);
         let m = shapes::cuboid(3.0, 2.0, 1.0, 2);
-        let (p, pose) = posed(&m, 3, 10.0);
+        let (p, pose) = posed(&m, 3, 10.0).unwrap();
         let d = |m: &Mesh| (m.vertices[0] - m.vertices[5]).norm();
         assert!((d(&m) - d(&p)).abs() < 1e-12);
         assert!((pose * m.vertices[5] - p.vertices[5]).norm() < 1e-12);
@@ -353,8 +366,8 @@ mod tests {
         let mut m = subdivided(&subdivided(&shapes::cuboid(10.0, 10.0, 10.0, 8)));
         // A seam: a copy of vertex 0 used by nothing.
         m.vertices.push(m.vertices[0]);
-        let n = with_vertex_noise(&m, 0.1, 9);
-        assert_eq!(n, with_vertex_noise(&m, 0.1, 9));
+        let n = with_vertex_noise(&m, 0.1, 9).unwrap();
+        assert_eq!(n, with_vertex_noise(&m, 0.1, 9).unwrap());
         let last = n.vertices.len() - 1;
         assert_eq!(n.vertices[0], n.vertices[last]);
         let d: Vec<f64> = m
@@ -407,7 +420,7 @@ mod tests {
     #[test]
     fn scaling_is_a_change_of_unit() {
         let m = shapes::pyramid(4, 1.0, 1.0);
-        let s = scaled(&m, 25.4);
+        let s = scaled(&m, 25.4).unwrap();
         assert!((s.diameter() - 25.4 * m.diameter()).abs() < 1e-9);
         assert_eq!(s.faces, m.faces);
     }

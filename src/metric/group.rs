@@ -91,7 +91,7 @@ impl GroupDistance {
     /// vertex from the set's centre (the bounding sphere about the centre).
     pub fn of_mesh(mesh: &Mesh, set: &SymmetrySet) -> GroupDistance {
         let r = mesh
-            .vertices
+            .vertices()
             .iter()
             .map(|p| (p - set.center).norm())
             .fold(0.0, f64::max);

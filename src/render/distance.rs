@@ -1,7 +1,10 @@
-//! Exact point–triangle distance (Ericson, *Real-Time Collision Detection*, §5.1.5), used to check
-//! that rendered depth lies on the posed mesh.
+//! Exact point–triangle distance (parry3d's projection, degenerate triangles included), used to
+//! check that rendered depth lies on the posed mesh.
 
-use nalgebra::{Point3, Vector3};
+use nalgebra::Point3;
+use parry3d_f64::math::Vector;
+use parry3d_f64::query::PointQuery;
+use parry3d_f64::shape::Triangle;
 
 /// The point of triangle `(a, b, c)` closest to `p`.
 ///
@@ -18,49 +21,11 @@ pub fn closest_point_on_triangle(
     b: &Point3<f64>,
     c: &Point3<f64>,
 ) -> Point3<f64> {
-    let ab: Vector3<f64> = b - a;
-    let ac = c - a;
-    let ap = p - a;
-    let d1 = ab.dot(&ap);
-    let d2 = ac.dot(&ap);
-    if d1 <= 0.0 && d2 <= 0.0 {
-        return *a;
-    }
-    let bp = p - b;
-    let d3 = ab.dot(&bp);
-    let d4 = ac.dot(&bp);
-    if d3 >= 0.0 && d4 <= d3 {
-        return *b;
-    }
-    let vc = d1 * d4 - d3 * d2;
-    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-        return a + ab * (d1 / (d1 - d3));
-    }
-    let cp = p - c;
-    let d5 = ab.dot(&cp);
-    let d6 = ac.dot(&cp);
-    if d6 >= 0.0 && d5 <= d6 {
-        return *c;
-    }
-    let vb = d5 * d2 - d1 * d6;
-    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-        return a + ac * (d2 / (d2 - d6));
-    }
-    let va = d3 * d6 - d5 * d4;
-    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
-        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
-    }
-    let denom = va + vb + vc;
-    if denom.abs() < f64::MIN_POSITIVE {
-        // Degenerate (zero-area) triangle: fall back to the nearest corner.
-        return [*a, *b, *c]
-            .into_iter()
-            .min_by(|x, y| (x - p).norm_squared().total_cmp(&(y - p).norm_squared()))
-            .unwrap_or(*a);
-    }
-    let v = vb / denom;
-    let w = vc / denom;
-    a + ab * v + ac * w
+    let v = |q: &Point3<f64>| Vector::new(q.x, q.y, q.z);
+    // Solid: a point in the triangle's plane and inside it projects onto itself. parry3d
+    // projects a degenerate (collinear) triangle onto its longest edge.
+    let q = Triangle::new(v(a), v(b), v(c)).project_local_point(v(p), true).point;
+    Point3::new(q.x, q.y, q.z)
 }
 
 /// Distance from `p` to triangle `(a, b, c)`.
@@ -144,6 +109,20 @@ mod tests {
         assert_relative_eq!(
             point_triangle_distance(&Point3::new(-3.0, -4.0, 0.0), &a, &b, &c),
             5.0
+        );
+    }
+
+    /// The hand-written projection this replaced returned NaN for a triangle with two equal
+    /// corners (0/0 on its zero-length edge): the distance is the one to the remaining edge.
+    #[test]
+    fn triangle_with_two_equal_corners_is_its_edge() {
+        let (a, c) = (Point3::origin(), Point3::new(2.0, 0.0, 0.0));
+        let p = Point3::new(1.0, 1.0, 0.0);
+        assert_relative_eq!(point_triangle_distance(&p, &a, &a, &c), 1.0, epsilon = 1e-12);
+        assert_relative_eq!(
+            closest_point_on_triangle(&p, &a, &a, &c),
+            Point3::new(1.0, 0.0, 0.0),
+            epsilon = 1e-12
         );
     }
 }

@@ -271,10 +271,10 @@ impl Rendering {
 fn check_objects(objects: &[RenderObject<'_>], camera: &Camera) -> Result<()> {
     camera.validate()?;
     for o in objects {
-        if o.mesh.faces.is_empty() {
+        if o.mesh.faces().is_empty() {
             return Err(Error::InvalidOption(format!(
                 "{}: a point cloud has no faces to render",
-                o.mesh.source.display()
+                o.mesh.source().display()
             )));
         }
         let finite = o.r_m2c.iter().all(|x| x.is_finite())
@@ -284,7 +284,7 @@ fn check_objects(objects: &[RenderObject<'_>], camera: &Camera) -> Result<()> {
         if !finite {
             return Err(Error::InvalidOption(format!(
                 "{}: non-finite pose or unit scale",
-                o.mesh.source.display()
+                o.mesh.source().display()
             )));
         }
     }
@@ -350,7 +350,7 @@ pub fn render(
                     let obj = &objects[oi as usize];
                     let z = zb.depth_mm[k];
                     let p_cam = camera.back_project(u as f64, v as f64, z);
-                    let f = obj.mesh.faces[zb.face[k] as usize];
+                    let f = obj.mesh.faces()[zb.face[k] as usize];
                     let [a, b, c] = obj.mesh.triangle(&f);
                     let n_model = (b - a).cross(&(c - a));
                     let mut n = (obj.r_m2c * n_model)
@@ -426,7 +426,7 @@ impl Normal {
 pub fn posed_triangles(object: &RenderObject<'_>) -> Vec<[Point3<f64>; 3]> {
     object
         .mesh
-        .faces
+        .faces()
         .iter()
         .map(|f| {
             object.mesh.triangle(f).map(|p| {

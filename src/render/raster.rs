@@ -43,14 +43,14 @@ fn project(objects: &[RenderObject<'_>], cam: &Camera) -> Vec<ProjTri> {
         // Camera-frame vertices (mm), then their projections.
         let cam_pts: Vec<[f64; 3]> = obj
             .mesh
-            .vertices
+            .vertices()
             .par_iter()
             .map(|v| {
                 let p = obj.r_m2c * (v.coords * obj.mesh_to_mm) + obj.t_m2c_mm;
                 [p.x, p.y, p.z]
             })
             .collect();
-        for (fi, f) in obj.mesh.faces.iter().enumerate() {
+        for (fi, f) in obj.mesh.faces().iter().enumerate() {
             let c = [
                 cam_pts[f[0] as usize],
                 cam_pts[f[1] as usize],

@@ -81,8 +81,8 @@ fn rendering_is_deterministic_for_a_seed_and_noise_changes_with_it() {
 
 #[test]
 fn point_clouds_and_bad_cameras_are_errors() {
-    let mut cloud = icosphere(50.0, 1);
-    cloud.faces.clear();
+    let sphere = icosphere(50.0, 1);
+    let cloud = crate::mesh::Mesh::new("cloud", sphere.vertices().to_vec(), Vec::new()).unwrap();
     let obj = posed(&cloud, Rotation3::identity(), Vector3::new(0.0, 0.0, 800.0));
     let cam = Camera::primesense_640x480();
     assert!(render(&[obj], &cam, &RenderOptions::default()).is_err());

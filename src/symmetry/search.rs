@@ -360,7 +360,7 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
     let diameter = mesh.diameter();
     if !(diameter.is_finite() && diameter > 0.0) {
         return Err(Error::mesh(
-            &mesh.source,
+            mesh.source(),
             crate::error::MeshProblem::ZeroExtent,
         ));
     }
@@ -1372,7 +1372,7 @@ impl Ctx<'_> {
                     "{}: its symmetry group has a rotation of order {n}, above max_order {} \
                      (the symmetries found up to that order close into it, and a group cut at \
                      the limit would be inconsistent); raise --max-order to at least {n}",
-                    mesh.source.display(),
+                    mesh.source().display(),
                     self.opts.max_order
                 )));
             }

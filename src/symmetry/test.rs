@@ -459,7 +459,7 @@ fn split_cloud(
 ) -> (Vec<Point3<f64>>, Vec<Point3<f64>>) {
     use rand::{Rng, SeedableRng};
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed ^ 0x0063_6c6f_7564);
-    let mut pts = mesh.vertices.clone();
+    let mut pts = mesh.vertices().to_vec();
     let n = pts.len();
     let n_probe = (n / CLOUD_PROBE_SHARE).clamp(1, n_probe.max(1)).min(n);
     let keep = (n_probe + 3 * n_target.max(1)).min(n);

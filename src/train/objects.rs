@@ -59,7 +59,7 @@ impl ObjectModel {
 
     /// The model of an already analysed mesh.
     pub fn from_analysed(obj_id: u32, analysed: &Analysed, n_points: usize) -> ObjectModel {
-        let mesh_path = &analysed.mesh.source;
+        let mesh_path = &analysed.mesh.source();
         let to_m = analysed.report.unit.to_mm() / 1000.0;
         let gp = GroupedPrimitives {
             metric: analysed.report.gp.metric,

@@ -435,8 +435,8 @@ pub fn log_object(rec: &RecordingStream, root: &str, input: &VizInput) -> Result
     let centred = |p: &Point3<f64>| v3(&(p.coords - c));
 
     // The model, centred on the rotation centre.
-    let positions: Vec<[f32; 3]> = mesh.vertices.iter().map(centred).collect();
-    if mesh.faces.is_empty() {
+    let positions: Vec<[f32; 3]> = mesh.vertices().iter().map(centred).collect();
+    if mesh.faces().is_empty() {
         log_static(
             "object/mesh",
             &Points3D::new(positions)
@@ -444,18 +444,16 @@ pub fn log_object(rec: &RecordingStream, root: &str, input: &VizInput) -> Result
                 .with_colors([rgb([170, 170, 170])]),
         )?;
     } else {
-        let mut m = Mesh3D::new(positions).with_triangle_indices(mesh.faces.iter().copied());
+        let mut m = Mesh3D::new(positions).with_triangle_indices(mesh.faces().iter().copied());
         if let Some(n) = mesh
-            .normals
-            .as_ref()
-            .filter(|n| n.len() == mesh.vertices.len())
+            .normals()
+            .filter(|n| n.len() == mesh.vertices().len())
         {
             m = m.with_vertex_normals(n.iter().map(v3));
         }
         match mesh
-            .colors
-            .as_ref()
-            .filter(|c| c.len() == mesh.vertices.len())
+            .colors()
+            .filter(|c| c.len() == mesh.vertices().len())
         {
             Some(cols) => m = m.with_vertex_colors(cols.iter().map(|&c| rgb(c))),
             None => m = m.with_albedo_factor(rerun::Rgba32::from_rgb(190, 190, 200)),

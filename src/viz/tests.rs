@@ -307,11 +307,10 @@ fn axes_are_labelled_with_their_order() {
 
 #[test]
 fn mesh_is_centred_on_the_rotation_centre() {
-    let mut mesh = crate::mesh::shapes::pyramid(4, 50.0, 70.0);
     let offset = Vector3::new(100.0, -40.0, 7.0);
-    for v in mesh.vertices.iter_mut() {
-        *v += offset;
-    }
+    let mesh = crate::mesh::shapes::pyramid(4, 50.0, 70.0)
+        .transformed(&nalgebra::Isometry3::translation(offset.x, offset.y, offset.z))
+        .unwrap();
     let f = Fixture::new(mesh, LossKind::Amgpd);
     let (logged, _) = record(&[f.input("p")]);
     let pos: Vec<Position3D> = values(
@@ -319,9 +318,9 @@ fn mesh_is_centred_on_the_rotation_centre() {
         "objects/p/object/mesh",
         Mesh3D::descriptor_vertex_positions().component,
     );
-    assert_eq!(pos.len(), f.analysed.mesh.vertices.len());
+    assert_eq!(pos.len(), f.analysed.mesh.vertices().len());
     let c = f.validation.center;
-    for (p, v) in pos.iter().zip(&f.analysed.mesh.vertices) {
+    for (p, v) in pos.iter().zip(f.analysed.mesh.vertices()) {
         let d = v - c;
         assert!((p.x() as f64 - d.x).abs() < 1e-3 && (p.y() as f64 - d.y).abs() < 1e-3);
     }

@@ -14,8 +14,8 @@ fn bundled_assets_match_their_categories() {
         let path = dir.join(name);
         let mesh = Mesh::load(&path).unwrap_or_else(|e| panic!("{e} (run `gpsym assets`)"));
         assert_eq!(
-            mesh.vertices.len(),
-            generated.vertices.len(),
+            mesh.vertices().len(),
+            generated.vertices().len(),
             "{name} is stale: rerun `gpsym assets`"
         );
         let a = analyze_mesh(mesh, &ReportOptions::default(), 0.0).expect("analysis");
@@ -115,7 +115,7 @@ proptest! {
         let iso = Isometry3::from_parts(Translation3::new(tx, ty, tz), rot);
         let opts = AnalysisOptions::default();
         let a = analyze(&mesh, &opts).expect("analysis");
-        let b = analyze(&mesh.transformed(&iso), &opts).expect("analysis");
+        let b = analyze(&mesh.transformed(&iso).expect("moved"), &opts).expect("analysis");
         prop_assert_eq!(a.category, b.category);
         prop_assert_eq!(a.axes.len(), b.axes.len());
         let main_a = rot * a.axes[0].axis.into_inner();
@@ -149,32 +149,37 @@ fn json_report_is_identical_across_thread_counts() {
 /// `symmetry::analyze` on meshes built field by field (bypassing `Mesh::new`) that break the
 /// invariants: an error naming the problem, never a panic.
 #[test]
-fn analyze_rejects_inconsistent_meshes_without_panicking() {
+fn inconsistent_meshes_cannot_be_built() {
+    use gpsym::mesh::Mesh;
     use nalgebra::Point3;
     let base = shapes::pyramid(4, 30.0, 40.0);
-    let mut empty = base.clone();
-    empty.vertices.clear();
-    empty.faces.clear();
-    let mut out_of_range = base.clone();
-    out_of_range.faces.push([0, 1, 999]);
-    let mut non_finite = base.clone();
-    non_finite.vertices[2] = Point3::new(f64::NAN, 0.0, 0.0);
-    let mut flat = base.clone();
-    for v in flat.vertices.iter_mut() {
-        *v = Point3::new(1.0, 2.0, 3.0);
-    }
+    let (v, f) = (base.vertices().to_vec(), base.faces().to_vec());
+    let mut out_of_range = f.clone();
+    out_of_range.push([0, 1, 999]);
+    let mut non_finite = v.clone();
+    non_finite[2] = Point3::new(f64::NAN, 0.0, 0.0);
+    let flat = vec![Point3::new(1.0, 2.0, 3.0); v.len()];
     let cases = [
-        (empty, "no vertices"),
-        (out_of_range, "refers to vertex 999"),
-        (non_finite, "non-finite"),
-        (flat, "coincide"),
+        (Vec::new(), Vec::new(), "no vertices"),
+        (v.clone(), out_of_range, "refers to vertex 999"),
+        (non_finite, f.clone(), "non-finite"),
+        (flat, f.clone(), "coincide"),
     ];
-    for (mesh, expected) in cases {
-        let err = analyze(&mesh, &AnalysisOptions::default()).expect_err(expected);
+    for (vertices, faces, expected) in cases {
+        let err = Mesh::new("bad.ply", vertices, faces).expect_err(expected);
         let text = err.to_string();
-        assert!(text.contains(expected), "{text}");
+        assert!(text.contains(expected) && text.contains("bad.ply"), "{text}");
         assert!(matches!(err, gpsym::Error::Mesh { .. }), "{text}");
     }
+    // The same checks guard every way to a new mesh from a valid one.
+    let huge = Point3::new(1e101, 0.0, 0.0);
+    let mut moved = v.clone();
+    moved[0] = huge;
+    assert!(base.with_vertices(moved).is_err());
+    assert!(base.with_vertices(v[1..].to_vec()).is_err());
+    assert!(gpsym::mesh::perturb::scaled(&base, 1e99).is_err());
+    assert!(gpsym::mesh::perturb::scaled(&base, 0.0).is_err());
+    assert!(gpsym::mesh::perturb::with_vertex_noise(&base, f64::NAN, 1).is_err());
 }
 
 proptest! {
@@ -191,10 +196,7 @@ proptest! {
             _ => shapes::pyramid(96, 30.0, 60.0),
         };
         let s = 10f64.powf(log10_scale);
-        let mut big = mesh.clone();
-        for v in big.vertices.iter_mut() {
-            v.coords *= s;
-        }
+        let big = gpsym::mesh::perturb::scaled(&mesh, s).expect("a valid scale");
         let opts = AnalysisOptions::default();
         let a = analyze(&mesh, &opts).expect("analysis");
         let b = analyze(&big, &opts).expect("analysis");

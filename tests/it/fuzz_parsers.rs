@@ -30,16 +30,16 @@ fn seeds() -> Vec<(Format, Vec<u8>)> {
     let ascii = mesh.to_ply_ascii().into_bytes();
     let mut binary = format!(
         "ply\nformat binary_little_endian 1.0\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\nelement face {}\nproperty list uchar int vertex_indices\nend_header\n",
-        mesh.vertices.len(),
-        mesh.faces.len()
+        mesh.vertices().len(),
+        mesh.faces().len()
     )
     .into_bytes();
-    for v in &mesh.vertices {
+    for v in mesh.vertices() {
         for c in [v.x, v.y, v.z] {
             binary.extend_from_slice(&(c as f32).to_le_bytes());
         }
     }
-    for f in &mesh.faces {
+    for f in mesh.faces() {
         binary.push(3);
         for i in f {
             binary.extend_from_slice(&(*i as i32).to_le_bytes());
@@ -47,14 +47,14 @@ fn seeds() -> Vec<(Format, Vec<u8>)> {
     }
     let mut pcd = format!(
         "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH {n}\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS {n}\nDATA ascii\n",
-        n = mesh.vertices.len()
+        n = mesh.vertices().len()
     );
     let mut obj = String::new();
-    for v in &mesh.vertices {
+    for v in mesh.vertices() {
         pcd.push_str(&format!("{} {} {}\n", v.x, v.y, v.z));
         obj.push_str(&format!("v {} {} {}\n", v.x, v.y, v.z));
     }
-    for f in &mesh.faces {
+    for f in mesh.faces() {
         obj.push_str(&format!("f {} {} {}\n", f[0] + 1, f[1] + 1, f[2] + 1));
     }
     vec![
@@ -148,7 +148,7 @@ fn parse(format: Format, bytes: &[u8], dir: &Path) {
             std::fs::write(&path, bytes).expect("write the case");
             Mesh::load(&path)
         }
-        _ => Mesh::from_bytes(bytes, format, &path).and_then(|m| m.validate().map(|_| m)),
+        _ => Mesh::from_bytes(bytes, format, &path),
     };
     if let Err(e) = result {
         assert!(
@@ -195,7 +195,7 @@ fn fuzz_seeds_parse_unedited() {
         });
         std::fs::write(&path, &bytes).expect("write");
         let m = Mesh::load(&path).unwrap_or_else(|e| panic!("seed {format:?}: {e}"));
-        let expected = shapes::cuboid(2.0, 3.0, 4.0, 1).vertices.len();
-        assert_eq!(m.vertices.len(), expected, "{format:?}");
+        let expected = shapes::cuboid(2.0, 3.0, 4.0, 1).vertices().len();
+        assert_eq!(m.vertices().len(), expected, "{format:?}");
     }
 }

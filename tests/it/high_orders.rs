@@ -63,7 +63,7 @@ fn noisy_and_sampled_high_order_objects_keep_their_order() {
     for n in [7, 13, 17, 24] {
         for (name, mesh, group) in named_objects(n) {
             let d = mesh.diameter();
-            let noisy = with_vertex_noise(&subdivided(&subdivided(&mesh)), 0.003 * d, 1);
+            let noisy = with_vertex_noise(&subdivided(&subdivided(&mesh)), 0.003 * d, 1).expect("noise");
             let cloud = point_cloud(&mesh, 30_000, 0.001 * d, 1).expect("cloud");
             objects.push((format!("{name} + noise"), noisy, group));
             objects.push((format!("{name} as a cloud"), cloud, group));
@@ -86,7 +86,7 @@ fn surfaces_of_revolution_stay_truly_continuous() {
         ("vase".to_string(), vase.clone(), BuiltGroup::Conical),
         (
             "vase + noise".to_string(),
-            with_vertex_noise(&subdivided(&vase), 0.003 * d, 3),
+            with_vertex_noise(&subdivided(&vase), 0.003 * d, 3).expect("noise"),
             BuiltGroup::Conical,
         ),
         (

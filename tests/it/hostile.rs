@@ -449,11 +449,20 @@ fn size_arguments_are_bounded_with_the_limit_and_why() {
 #[test]
 fn coordinates_near_1e155_are_rejected_not_an_infinite_diameter() {
     let dir = TempDir::new().expect("tempdir");
-    let mut m = shapes::cuboid(1.0, 1.0, 1.0, 1);
-    for v in m.vertices.iter_mut() {
-        v.coords *= 1e155;
-    }
-    let p = write(dir.path(), "huge.ply", &m.to_ply_ascii());
+    // The unit cube's PLY with every vertex line's coordinates times 1e155 (no such Mesh can
+    // be built in memory: its constructors refuse it).
+    let huge: String = shapes::cuboid(1.0, 1.0, 1.0, 1)
+        .to_ply_ascii()
+        .lines()
+        .map(|line| {
+            let coords: Option<Vec<f64>> = line.split(' ').map(|w| w.parse().ok()).collect();
+            match coords {
+                Some(c) if c.len() == 3 => format!("{:e} {:e} {:e}\n", c[0] * 1e155, c[1] * 1e155, c[2] * 1e155),
+                _ => format!("{line}\n"),
+            }
+        })
+        .collect();
+    let p = write(dir.path(), "huge.ply", &huge);
     let err = Mesh::load(&p).expect_err("overflowing extent");
     let text = err.to_string();
     assert!(

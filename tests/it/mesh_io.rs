@@ -327,13 +327,13 @@ fn ply_cube_round_trips_in_every_encoding() {
     let spec = PlySpec::new(cube_vertices(), Some(cube_triangles()));
     for enc in ENCODINGS {
         let mesh = load_bytes(&dir, &format!("cube_{enc:?}.ply"), &write_ply(&spec, enc));
-        assert_eq!(mesh.vertices, points(&cube_vertices()), "{enc:?}");
-        assert_eq!(mesh.faces, fan(&cube_quads()), "{enc:?}");
-        assert_eq!(mesh.normals, None);
-        assert_eq!(mesh.colors, None);
+        assert_eq!(mesh.vertices(), points(&cube_vertices()), "{enc:?}");
+        assert_eq!(mesh.faces(), fan(&cube_quads()), "{enc:?}");
+        assert_eq!(mesh.normals(), None);
+        assert_eq!(mesh.colors(), None);
         assert!(!mesh.is_point_cloud());
         assert!((mesh.surface_area() - 6.0).abs() < 1e-12);
-        assert_eq!(mesh.source, dir.path().join(format!("cube_{enc:?}.ply")));
+        assert_eq!(mesh.source(), dir.path().join(format!("cube_{enc:?}.ply")));
     }
 }
 
@@ -343,9 +343,9 @@ fn ply_quads_and_polygons_are_fan_triangulated() {
     let spec = PlySpec::new(cube_vertices(), Some(cube_quads()));
     for enc in ENCODINGS {
         let mesh = load_bytes(&dir, "quads.ply", &write_ply(&spec, enc));
-        assert_eq!(mesh.faces.len(), 12);
-        assert_eq!(mesh.faces[..2], [[0, 3, 2], [0, 2, 1]]);
-        assert_eq!(mesh.faces, fan(&cube_quads()));
+        assert_eq!(mesh.faces().len(), 12);
+        assert_eq!(mesh.faces()[..2], [[0, 3, 2], [0, 2, 1]]);
+        assert_eq!(mesh.faces(), fan(&cube_quads()));
     }
     // A hexagon and a triangle in one file.
     let hexagon: Vec<[f64; 3]> = (0..6)
@@ -358,7 +358,7 @@ fn ply_quads_and_polygons_are_fan_triangulated() {
     for enc in ENCODINGS {
         let mesh = load_bytes(&dir, "hexagon.ply", &write_ply(&spec, enc));
         assert_eq!(
-            mesh.faces,
+            mesh.faces(),
             vec![[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 5], [5, 0, 2]]
         );
     }
@@ -379,16 +379,16 @@ fn ply_reads_normals_and_colors_and_skips_everything_else() {
     let expected_normals: Vec<Vector3<f64>> = normals.iter().map(|&n| Vector3::from(n)).collect();
     for enc in ENCODINGS {
         let mesh = load_bytes(&dir, "rich.ply", &write_ply(&spec, enc));
-        assert_eq!(mesh.vertices, points(&cube_vertices()), "{enc:?}");
-        assert_eq!(mesh.faces, fan(&cube_quads()), "{enc:?}");
-        assert_eq!(mesh.normals.as_ref(), Some(&expected_normals), "{enc:?}");
-        assert_eq!(mesh.colors.as_ref(), Some(&colors), "{enc:?}");
+        assert_eq!(mesh.vertices(), points(&cube_vertices()), "{enc:?}");
+        assert_eq!(mesh.faces(), fan(&cube_quads()), "{enc:?}");
+        assert_eq!(mesh.normals(), Some(&expected_normals[..]), "{enc:?}");
+        assert_eq!(mesh.colors(), Some(&colors[..]), "{enc:?}");
     }
     // Only the colours, no normals.
     spec.normals = None;
     let mesh = load_bytes(&dir, "colors.ply", &write_ply(&spec, Enc::Le));
-    assert_eq!(mesh.normals, None);
-    assert_eq!(mesh.colors, Some(colors));
+    assert_eq!(mesh.normals(), None);
+    assert_eq!(mesh.colors(), Some(&colors[..]));
 }
 
 #[test]
@@ -417,8 +417,8 @@ fn ply_accepts_every_scalar_type() {
                 for enc in ENCODINGS {
                     let what = format!("{coord} / list {count} {index} {name} / {enc:?}");
                     let mesh = load_bytes(&dir, "types.ply", &write_ply(&spec, enc));
-                    assert_eq!(mesh.vertices, points(&cube_vertices()), "{what}");
-                    assert_eq!(mesh.faces, fan(&cube_quads()), "{what}");
+                    assert_eq!(mesh.vertices(), points(&cube_vertices()), "{what}");
+                    assert_eq!(mesh.faces(), fan(&cube_quads()), "{what}");
                 }
             }
         }
@@ -434,8 +434,8 @@ fn ply_float_colors_are_scaled_from_unit_range() {
                0 0 0 1 0.5 0\n1 0 0 0 0 0\n0 1 0 0.2 1 1\n3 0 1 2\n";
     let mesh = load_bytes(&dir, "floatcolor.ply", ply.as_bytes());
     assert_eq!(
-        mesh.colors,
-        Some(vec![[255, 128, 0], [0, 0, 0], [51, 255, 255]])
+        mesh.colors(),
+        Some(&[[255, 128, 0], [0, 0, 0], [51, 255, 255]][..])
     );
 }
 
@@ -446,7 +446,7 @@ fn ply_without_faces_is_a_point_cloud() {
     for enc in ENCODINGS {
         let mesh = load_bytes(&dir, "cloud.ply", &write_ply(&spec, enc));
         assert!(mesh.is_point_cloud());
-        assert_eq!(mesh.vertices, points(&cube_vertices()));
+        assert_eq!(mesh.vertices(), points(&cube_vertices()));
     }
     // An empty face element is a point cloud as well.
     let spec = PlySpec::new(cube_vertices(), Some(vec![]));
@@ -461,7 +461,7 @@ fn ply_tolerates_crlf_and_blank_lines() {
     let ascii = String::from_utf8(write_ply(&spec, Enc::Ascii)).unwrap();
     let crlf = ascii.replace('\n', "\r\n") + "\r\n\r\n";
     let mesh = load_bytes(&dir, "crlf.ply", crlf.as_bytes());
-    assert_eq!(mesh.faces, fan(&cube_quads()));
+    assert_eq!(mesh.faces(), fan(&cube_quads()));
     // Binary body after a CRLF header.
     let le = write_ply(&spec, Enc::Le);
     let start = body_start(&le);
@@ -471,7 +471,7 @@ fn ply_tolerates_crlf_and_blank_lines() {
     let mut bytes = header.into_bytes();
     bytes.extend_from_slice(&le[start..]);
     let mesh = load_bytes(&dir, "crlf_bin.ply", &bytes);
-    assert_eq!(mesh.vertices, points(&cube_vertices()));
+    assert_eq!(mesh.vertices(), points(&cube_vertices()));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -910,8 +910,18 @@ fn huge_header_counts_fail_fast_without_allocating() {
          property float x\nproperty float y\nproperty float z\nend_header\n",
         usize::MAX
     );
+    // Parsed quickly, and then refused: no vertices.
     let r = Mesh::from_bytes(ply.as_bytes(), Format::Ply, Path::new("spin.ply"));
-    assert!(r.is_ok());
+    assert!(
+        matches!(
+            r,
+            Err(Error::Mesh {
+                problem: MeshProblem::NoVertices,
+                ..
+            })
+        ),
+        "{r:?}"
+    );
     assert!(
         start.elapsed().as_secs_f64() < 5.0,
         "took {:?}",
@@ -1008,22 +1018,22 @@ fn pcd_ascii_and_binary_round_trip() {
         } = write_pcd(binary);
         let mesh = load_bytes(&dir, "cloud.pcd", &bytes);
         assert!(mesh.is_point_cloud());
-        assert_eq!(mesh.vertices.len(), 8, "the NaN point is dropped");
-        assert_eq!(mesh.vertices, points(&pts), "binary = {binary}");
+        assert_eq!(mesh.vertices().len(), 8, "the NaN point is dropped");
+        assert_eq!(mesh.vertices(), points(&pts), "binary = {binary}");
         let nrm: Vec<Vector3<f64>> = nrm.iter().map(|&n| Vector3::from(n)).collect();
-        assert_eq!(mesh.normals, Some(nrm));
-        assert_eq!(mesh.colors, Some(col));
+        assert_eq!(mesh.normals(), Some(&nrm[..]));
+        assert_eq!(mesh.colors(), Some(&col[..]));
     }
     // x y z only, unorganised, ascii with integer-typed extra field.
     let mut pcd = pcd_header("ascii", 3, "x y z label", "4 4 4 4", "F F F I");
     pcd += "1 2 3 -7\n4 5 6 0\n-1 0 2.5 12\n";
     let mesh = load_bytes(&dir, "plain.pcd", pcd.as_bytes());
     assert_eq!(
-        mesh.vertices,
+        mesh.vertices(),
         points(&[[1.0, 2.0, 3.0], [4.0, 5.0, 6.0], [-1.0, 0.0, 2.5]])
     );
-    assert_eq!(mesh.normals, None);
-    assert_eq!(mesh.colors, None);
+    assert_eq!(mesh.normals(), None);
+    assert_eq!(mesh.colors(), None);
 }
 
 #[test]
@@ -1134,15 +1144,15 @@ o sides\nf 1 2 6 5\nf 2 3 7 6\nf -6 -5 -1 -2\nf 4//1 1//1 5//1 8//1\nl 1 2\n";
 fn obj_merges_objects_triangulates_and_ignores_missing_materials() {
     let dir = TempDir::new().unwrap();
     let mesh = load_bytes(&dir, "cube.obj", CUBE_OBJ.as_bytes());
-    assert_eq!(mesh.faces.len(), 12);
+    assert_eq!(mesh.faces().len(), 12);
     assert!((mesh.surface_area() - 6.0).abs() < 1e-6);
     // Each object carries the vertices it uses: 8 + 8.
-    assert_eq!(mesh.vertices.len(), 16);
+    assert_eq!(mesh.vertices().len(), 16);
     assert!(mesh
-        .vertices
+        .vertices()
         .iter()
         .all(|v| v.coords.iter().all(|&c| c == 0.0 || c == 1.0)));
-    assert_eq!(mesh.source, dir.path().join("cube.obj"));
+    assert_eq!(mesh.source(), dir.path().join("cube.obj"));
 }
 
 #[test]
@@ -1155,7 +1165,7 @@ fn obj_without_faces_is_a_point_cloud() {
     );
     assert!(mesh.is_point_cloud());
     assert_eq!(
-        mesh.vertices,
+        mesh.vertices(),
         points(&[[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
     );
 }
@@ -1262,8 +1272,9 @@ fn samples() -> Vec<(Format, Vec<u8>)> {
 }
 
 fn parse_any(bytes: &[u8], format: Format) {
+    // Whatever parses is valid: from_bytes validates.
     if let Ok(mesh) = Mesh::from_bytes(bytes, format, Path::new("fuzz")) {
-        let _ = mesh.validate();
+        assert!(!mesh.vertices().is_empty());
     }
 }
 
@@ -1357,11 +1368,11 @@ fn all_tless_models_load() {
         let mesh = Mesh::load(&path).unwrap_or_else(|e| panic!("{e}"));
         let elapsed = start.elapsed();
         let (nv, nf) = (header_count(&bytes, "vertex"), header_count(&bytes, "face"));
-        assert_eq!(mesh.vertices.len(), nv, "{}", path.display());
+        assert_eq!(mesh.vertices().len(), nv, "{}", path.display());
         // T-LESS faces are all triangles.
-        assert_eq!(mesh.faces.len(), nf, "{}", path.display());
-        assert_eq!(mesh.normals.as_ref().map(Vec::len), Some(nv));
-        assert_eq!(mesh.colors, None);
+        assert_eq!(mesh.faces().len(), nf, "{}", path.display());
+        assert_eq!(mesh.normals().map(<[_]>::len), Some(nv));
+        assert_eq!(mesh.colors(), None);
         if id == 1 {
             assert_eq!((nv, nf), (42134, 84260));
             // Reported, not asserted (machines differ): `cargo test --release -- --nocapture`.
@@ -1408,14 +1419,14 @@ fn all_ycbv_textured_objs_load() {
         let v_lines = text.lines().filter(|l| l.starts_with("v ")).count();
         let mesh = Mesh::load(&path).unwrap_or_else(|e| panic!("{e}"));
         // Every position is used by some face, so none is dropped.
-        assert_eq!(mesh.vertices.len(), v_lines, "{}", path.display());
+        assert_eq!(mesh.vertices().len(), v_lines, "{}", path.display());
         assert!(
             (8000..=8194).contains(&v_lines),
             "{}: {v_lines}",
             path.display()
         );
-        assert_eq!(mesh.faces.len(), 16384, "{}", path.display());
-        assert!(mesh.normals.is_some(), "{}", path.display());
+        assert_eq!(mesh.faces().len(), 16384, "{}", path.display());
+        assert!(mesh.normals().is_some(), "{}", path.display());
         assert!(mesh.surface_area() > 0.0);
     }
 }

@@ -39,13 +39,7 @@ fn reference() -> ModelsInfo {
 fn scaled(scale: f64) -> Vec<(u32, Mesh)> {
     tless()
         .iter()
-        .map(|(id, m)| {
-            let mut m = m.clone();
-            for v in m.vertices.iter_mut() {
-                v.coords *= scale;
-            }
-            (*id, m)
-        })
+        .map(|(id, m)| (*id, perturb::scaled(m, scale).expect("a valid scale")))
         .collect()
 }
 
@@ -73,8 +67,8 @@ fn analyse_and_compare(meshes: Vec<(u32, Mesh)>, unit: Option<Unit>) -> (Vec<Ana
     };
     let results: Vec<Analysed> = meshes
         .into_par_iter()
-        .map(|(id, mut m)| {
-            m.source = format!("obj_{id:06}.ply").into();
+        .map(|(id, m)| {
+            let m = m.with_source(format!("obj_{id:06}.ply"));
             analyze_mesh(m, &opts, 0.0).unwrap_or_else(|e| panic!("obj {id}: {e}"))
         })
         .collect();
@@ -188,7 +182,7 @@ proptest::proptest! {
         )));
         let sigma = 0.003 * fine.diameter();
         for mesh in [
-            perturb::with_vertex_noise(&fine, sigma, seed),
+            perturb::with_vertex_noise(&fine, sigma, seed).expect("noise"),
             perturb::point_cloud(&fine, 20_000, 0.0, seed).expect("cloud"),
         ] {
             let a = analyze(&mesh, &AnalysisOptions::default()).expect("analysis");

@@ -36,14 +36,14 @@ fn rendered_depth_of_real_meshes_lies_on_the_posed_mesh() {
     for (mesh, expect_scale) in [(&tless, 1.0), (&bowl, 1000.0)] {
         let r = *Rotation3::from_euler_angles(0.4, -1.0, 2.0).matrix();
         let obj = object(mesh, r, Vector3::new(-20.0, 15.0, 800.0));
-        assert_eq!(obj.mesh_to_mm, expect_scale, "{}", mesh.source.display());
+        assert_eq!(obj.mesh_to_mm, expect_scale, "{}", mesh.source().display());
         let img = render(&[obj], &cam, &RenderOptions::default()).unwrap();
         let mask = img.mask_of(0);
         let n = mask.iter().filter(|&&m| m).count();
-        assert!(n > 5000, "{}: {n} pixels", mesh.source.display());
+        assert!(n > 5000, "{}: {n} pixels", mesh.source().display());
         let d = surface_distances_mm(&img.depth_mm, &mask, &cam, &posed_triangles(&obj), n / 400);
         let worst = d.iter().cloned().fold(0.0, f64::max);
-        assert!(worst < 0.01, "{}: worst {worst} mm", mesh.source.display());
+        assert!(worst < 0.01, "{}: worst {worst} mm", mesh.source().display());
         assert_eq!(silhouette(&obj, &cam).unwrap(), mask);
     }
 }
