@@ -80,29 +80,38 @@ impl Mesh {
         SurfaceSamples { points, normals }
     }
 
-    /// True when the surface is closed: after merging vertices at identical positions (a textured
-    /// mesh duplicates them along its UV seams) and dropping degenerate triangles, every edge is
-    /// shared by exactly two consistently oriented faces (parry3d's half-edge topology).
+    /// True when the surface is closed: every edge shared by exactly two consistently oriented
+    /// faces (parry3d's half-edge topology), as the faces index the vertices or, failing that,
+    /// after merging vertices at identical positions (a textured mesh duplicates them along its
+    /// UV seams) and dropping the triangles that degenerate. Merging comes second because it can
+    /// also pinch a closed surface: YCB-V's tomato soup can has two vertices at one position,
+    /// and merged, four faces share an edge.
     pub fn is_closed(&self) -> bool {
         self.closed_surface().is_some()
     }
 
-    /// The welded mesh when it is closed ([`Mesh::is_closed`]), as parry3d builds it.
+    /// The mesh as parry3d builds it when it is closed ([`Mesh::is_closed`]).
     fn closed_surface(&self) -> Option<TriMesh> {
         if self.faces.is_empty() {
             return None;
         }
-        let flags = TriMeshFlags::MERGE_DUPLICATE_VERTICES
-            | TriMeshFlags::DELETE_DEGENERATE_TRIANGLES
-            | TriMeshFlags::HALF_EDGE_TOPOLOGY;
-        let welded = TriMesh::with_flags(to_parry_points(&self.vertices), self.faces.clone(), flags)
-            .ok()?;
-        // A non-manifold or inconsistently oriented mesh has no topology; a border half-edge
-        // has no twin.
-        let closed = welded
-            .topology()
-            .is_some_and(|t| t.half_edges.iter().all(|h| h.twin != u32::MAX));
-        closed.then_some(welded)
+        let closed = |flags: TriMeshFlags| {
+            let mesh = TriMesh::with_flags(to_parry_points(&self.vertices), self.faces.clone(), flags)
+                .ok()?;
+            // A non-manifold or inconsistently oriented mesh has no topology; a border
+            // half-edge has no twin.
+            let closed = mesh
+                .topology()
+                .is_some_and(|t| t.half_edges.iter().all(|h| h.twin != u32::MAX));
+            closed.then_some(mesh)
+        };
+        closed(TriMeshFlags::HALF_EDGE_TOPOLOGY).or_else(|| {
+            closed(
+                TriMeshFlags::HALF_EDGE_TOPOLOGY
+                    | TriMeshFlags::MERGE_DUPLICATE_VERTICES
+                    | TriMeshFlags::DELETE_DEGENERATE_TRIANGLES,
+            )
+        })
     }
 
     /// The volume, centroid and inertia of the enclosed solid (unit density), from parry3d's
