@@ -14,7 +14,7 @@
 //! distances (units of the diameter d, or shares of the probe points); its `margin` is
 //! `1 − value / bound`: 1 for a perfect landing, 0 at the threshold, negative when it fails.
 
-use super::search::SymmetryCriteria;
+use super::criteria::SymmetryCriteria;
 use super::test::TestStats;
 
 /// One bound of the symmetry test applied to one rotation.

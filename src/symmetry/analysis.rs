@@ -1,0 +1,384 @@
+//! The analysis of one mesh: its options and result types, [`analyze`] (the mesh's checks, the
+//! tolerance floor, the spherical test, then the search, the order decision, the group closure
+//! and, with [`AnalysisOptions::explain`], the evidence), and [`Ctx`], the state those steps
+//! share, with the statistics every decision is made from.
+//!
+//! Entry points: [`analyze`], [`AnalysisOptions`] (with [`DEFAULT_MAX_ORDER`] and
+//! [`MAX_ORDER_LIMIT`]), [`SymmetryAnalysis`] and [`SymmetryAxis`]; crate-internal, [`Ctx`] with
+//! [`Ctx::stats`], [`Ctx::passes`], [`Ctx::pass_stats`] and [`Ctx::continuous_stats`], and
+//! [`Detection`], one raw detection before grouping. The other methods of [`Ctx`] follow the
+//! decision's path: `search.rs` (candidates and refinement), `order.rs` (the order decision),
+//! `closure.rs` (group closure and category) and `evidence.rs` (`--explain`).
+
+use super::criteria::{FailureWatch, SymmetryCriteria, WATCH_EVERY};
+use super::explain::RotationEvidence;
+use super::refine::AxisLine;
+use super::test::{stats_of, SymmetryTest, TestStats};
+use super::{Category, SymmetrySet};
+use crate::mesh::Mesh;
+use crate::{Error, Result};
+use nalgebra::{Point3, Unit, UnitQuaternion, Vector3};
+
+/// The default [`AnalysisOptions::max_order`].
+pub const DEFAULT_MAX_ORDER: u32 = 24;
+
+/// The largest [`AnalysisOptions::max_order`] accepted: [`close_group`](super::close_group) holds at most 240
+/// elements, the dihedral group D₁₂₀.
+pub const MAX_ORDER_LIMIT: u32 = 120;
+
+/// Options of [`analyze`].
+#[derive(Debug, Clone)]
+pub struct AnalysisOptions {
+    /// Orders above this count as continuous (the paper's ρ, default 6).
+    pub rho: u32,
+    /// Largest finite order searched (default 24); an axis passing every order up to it and
+    /// generic angles is truly continuous (`order: None`).
+    pub max_order: u32,
+    /// Target (k-d tree) sample count.
+    pub n_target: usize,
+    /// Probe sample count.
+    pub n_probe: usize,
+    /// Sampling seed; the analysis is deterministic for a seed.
+    pub seed: u64,
+    /// The symmetry decision.
+    pub criteria: SymmetryCriteria,
+    /// Relative tolerance floor (units of d): the moderate band of [`SymmetryCriteria::passes`]
+    /// starts no lower than this, and the median may reach half of it.
+    pub rel_floor: f64,
+    /// The tolerance floor is at least this many times the estimated surface noise
+    /// ([`SymmetryTest::surface_noise`]): scanned and noisy meshes are not held to a tolerance
+    /// below what their surface carries.
+    pub noise_factor: f64,
+    /// An explicit absolute tolerance floor, millimetres (needs `mm_per_unit`); none by default:
+    /// no tolerance depends on the object's absolute size.
+    pub abs_floor_mm: Option<f64>,
+    /// Millimetres per mesh unit (`--unit`); used only by `abs_floor_mm`.
+    pub mm_per_unit: Option<f64>,
+    /// Collect the evidence of every decision ([`SymmetryAnalysis::evidence`] and
+    /// [`SymmetryAnalysis::near_symmetries`]; `--explain`); off by default, it costs a full
+    /// test of each rotation it reports.
+    pub explain: bool,
+}
+
+impl Default for AnalysisOptions {
+    fn default() -> Self {
+        AnalysisOptions {
+            rho: 6,
+            max_order: DEFAULT_MAX_ORDER,
+            n_target: 100_000,
+            n_probe: 4000,
+            seed: 7,
+            criteria: SymmetryCriteria::default(),
+            rel_floor: 0.0,
+            noise_factor: 4.0,
+            abs_floor_mm: None,
+            mm_per_unit: None,
+            explain: false,
+        }
+    }
+}
+
+/// One symmetry axis line (e and −e are one line).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct SymmetryAxis {
+    /// Unit direction (sign canonicalised: first non-zero component positive, largest first).
+    pub axis: Unit<Vector3<f64>>,
+    /// A point on the axis line, in the mesh frame and unit.
+    pub point: Point3<f64>,
+    /// Measured order; `None` for a truly continuous axis.
+    pub order: Option<u32>,
+    /// Treated as continuous: order > ρ, or truly continuous.
+    pub continuous: bool,
+    /// Mean distance of the moved surface at the axis's generator rotation, in the mesh unit.
+    pub residual: f64,
+}
+
+/// The result of [`analyze`].
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct SymmetryAnalysis {
+    /// The rotation centre (centroid), mesh frame and unit.
+    pub centroid: Point3<f64>,
+    /// Which centroid was used.
+    pub centroid_kind: crate::mesh::CentroidKind,
+    /// BOP diameter (largest vertex distance), mesh unit.
+    pub diameter: f64,
+    /// Every symmetry axis line, sorted (continuous first, then by order descending, then by direction).
+    pub axes: Vec<SymmetryAxis>,
+    /// The paper's category.
+    pub category: Category,
+    /// The symmetry set for validation (continuous axes as circles).
+    pub set: SymmetrySet,
+    /// The finite rotation group found (all elements, identity first), about `centroid` —
+    /// axes with order > ρ keep their finite rotations here.
+    pub group: Vec<UnitQuaternion<f64>>,
+    /// Sampling noise floor (units of d).
+    pub noise_floor: f64,
+    /// Estimated surface noise (units of d; see [`SymmetryTest::surface_noise`]).
+    pub surface_noise: f64,
+    /// The tolerance floor the criteria used (units of d; see [`AnalysisOptions::rel_floor`]).
+    pub tolerance_floor: f64,
+    /// With [`AnalysisOptions::explain`] (else empty): why each axis of `axes` (same order) was
+    /// accepted, its generator's checks and margins (a continuous axis: a generic angle and the
+    /// slippage share).
+    pub evidence: Vec<RotationEvidence>,
+    /// With [`AnalysisOptions::explain`] (else empty): the rejected candidates closest to
+    /// passing, best margin first (at most 8): the
+    /// screened seed directions whose refinement found no symmetry, and each finite axis's
+    /// next order up (2n).
+    pub near_symmetries: Vec<RotationEvidence>,
+}
+
+/// One raw detection before grouping.
+#[derive(Debug, Clone)]
+pub(super) struct Detection {
+    pub(super) line: AxisLine,
+    pub(super) order: Option<u32>,
+    pub(super) residual: f64,
+    /// Continuous only because no finite order's powers all landed on a line where some order
+    /// above ρ beat its half step: a moved line may still resolve the order, so a finite
+    /// detection of the same line replaces this one.
+    pub(super) provisional: bool,
+}
+
+/// Finds every rotational symmetry of `mesh`, its category and its symmetry set.
+pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> {
+    if opts.max_order < 2 || opts.rho < 1 {
+        return Err(Error::InvalidOption(
+            "max_order must be ≥ 2 and rho ≥ 1".into(),
+        ));
+    }
+    if opts.max_order > MAX_ORDER_LIMIT {
+        return Err(Error::InvalidOption(format!(
+            "max_order {} is above the limit {MAX_ORDER_LIMIT}: the group closure holds at most \
+             240 rotations (the dihedral group of order {MAX_ORDER_LIMIT}), and orders above ρ count as continuous anyway",
+            opts.max_order
+        )));
+    }
+    // The fields of a mesh are public: check its invariants here, so that no inconsistent mesh
+    // (empty, indices out of range, non-finite, degenerate) reaches code that relies on them.
+    mesh.validate()?;
+    let (centroid, centroid_kind) = mesh.centroid();
+    let diameter = mesh.diameter();
+    if !(diameter.is_finite() && diameter > 0.0) {
+        return Err(Error::mesh(
+            &mesh.source,
+            crate::error::MeshProblem::ZeroExtent,
+        ));
+    }
+    let test = SymmetryTest::new(
+        mesh,
+        centroid,
+        diameter,
+        opts.n_target,
+        opts.n_probe,
+        opts.seed,
+    );
+    // A coarse cloud's probe meets its target no closer than the cloud's spacing. Below 1 % d
+    // (every mesh's 100 000 samples) it would change nothing — the band starts at 1 % anyway,
+    // and twice the noise floor (≈ the p95 spacing) exceeds half of it —, so it is left out and
+    // the reported floor stays exactly scale-free.
+    let spacing = Some(test.spacing_floor)
+        .filter(|&s| s > 0.01)
+        .unwrap_or(0.0);
+    let abs_floor = tolerance_floor(opts, diameter, test.surface_noise)?.max(spacing);
+    let raise = screen_raise(&test, mesh.is_point_cloud());
+    let ctx = Ctx {
+        test: &test,
+        opts,
+        abs_floor,
+        screen_max: SCREEN_MAX + raise,
+        refined_max: REFINED_MAX + raise,
+    };
+
+    // Spherical: generic rotations about generic axes all pass.
+    let generic: Vec<UnitQuaternion<f64>> = [
+        (0.3, 0.5, 0.8, 1.1),
+        (-0.7, 0.2, 0.4, 2.3),
+        (0.1, -0.9, 0.3, 0.7),
+    ]
+    .iter()
+    .map(|&(x, y, z, a)| {
+        UnitQuaternion::from_axis_angle(&Unit::new_normalize(Vector3::new(x, y, z)), a)
+    })
+    .collect();
+    if generic.iter().all(|r| ctx.passes(r, &Vector3::zeros())) {
+        return Ok(SymmetryAnalysis {
+            centroid,
+            centroid_kind,
+            diameter,
+            axes: Vec::new(),
+            category: Category::Spherical,
+            set: SymmetrySet {
+                center: centroid,
+                discrete: vec![UnitQuaternion::identity()],
+                continuous_axis: None,
+                spherical: true,
+            },
+            group: vec![UnitQuaternion::identity()],
+            noise_floor: test.noise_floor,
+            surface_noise: test.surface_noise,
+            tolerance_floor: abs_floor,
+            evidence: Vec::new(),
+            near_symmetries: Vec::new(),
+        });
+    }
+
+    let pa = mesh
+        .sample_surface(opts.n_probe, opts.seed ^ 0x51)
+        .principal_axes(&centroid);
+    let (detections, rejected_seeds) = ctx.search(&pa);
+    let n_lines = detections.len();
+    // Axis lines of several axes must meet in one point: the centroid. A lone axis keeps its
+    // refined position.
+    let detections: Vec<Detection> = if n_lines == 1 {
+        detections
+            .into_iter()
+            .filter_map(|d| ctx.refine_offset(d))
+            .collect()
+    } else {
+        detections
+    };
+    let mut analysis = ctx.assemble(mesh, centroid, centroid_kind, diameter, detections)?;
+    if opts.explain {
+        analysis.evidence = analysis
+            .axes
+            .iter()
+            .map(|a| ctx.axis_evidence(&analysis, a))
+            .collect();
+        analysis.near_symmetries = ctx.near_symmetries(&analysis, &rejected_seeds);
+    }
+    Ok(analysis)
+}
+
+/// The tolerance floor in units of d: the largest of [`AnalysisOptions::rel_floor`],
+/// [`AnalysisOptions::noise_factor`] × the surface noise, and the explicit absolute floor.
+fn tolerance_floor(opts: &AnalysisOptions, diameter: f64, surface_noise: f64) -> Result<f64> {
+    let (rel, k) = (opts.rel_floor, opts.noise_factor);
+    if !(rel.is_finite() && rel >= 0.0 && k.is_finite() && k >= 0.0) {
+        return Err(Error::InvalidOption(
+            "rel_floor and noise_factor must be finite and ≥ 0".into(),
+        ));
+    }
+    let abs = match (opts.abs_floor_mm, opts.mm_per_unit) {
+        (None, _) => 0.0,
+        (Some(f), Some(u)) if f.is_finite() && f >= 0.0 && u.is_finite() && u > 0.0 => {
+            f / (diameter * u)
+        }
+        (Some(_), Some(_)) => {
+            return Err(Error::InvalidOption(
+                "abs_floor_mm must be ≥ 0 and mm_per_unit > 0, both finite".into(),
+            ))
+        }
+        (Some(_), None) => {
+            return Err(Error::InvalidOption(
+                "an absolute tolerance in mm needs the mesh unit (--unit)".into(),
+            ))
+        }
+    };
+    Ok(rel.max(k * surface_noise).max(abs))
+}
+
+/// How much a true symmetry's truncated mean exceeds the clean-mesh level (units of d): the
+/// expected distance of a moved probe point — the identity's mean, with the surface noise of
+/// both copies where the probe and target lie on the same noisy triangles (a mesh; a cloud's
+/// identity distance holds its noise already) — beyond 0.003 d, the level on a clean mesh.
+/// The screening and refinement bounds are raised by it.
+fn screen_raise(test: &SymmetryTest, cloud: bool) -> f64 {
+    let noise2 = if cloud {
+        0.0
+    } else {
+        2.0 * test.surface_noise.powi(2)
+    };
+    ((test.identity_mean().powi(2) + noise2).sqrt() - 0.003).max(0.0)
+}
+
+/// The state every step of one analysis shares: the symmetry test of the mesh, the options
+/// and the tolerances derived from them. Its methods are spread over the files of the
+/// decision's path (see the module doc).
+pub(super) struct Ctx<'a> {
+    pub(super) test: &'a SymmetryTest,
+    pub(super) opts: &'a AnalysisOptions,
+    /// Absolute tolerance floor in units of the diameter.
+    pub(super) abs_floor: f64,
+    /// [`SCREEN_MAX`] and [`REFINED_MAX`], raised by [`screen_raise`].
+    pub(super) screen_max: f64,
+    pub(super) refined_max: f64,
+}
+
+/// Screening keeps candidates whose truncated mean is below this; true symmetries of T-LESS sit
+/// below 0.01 even on the unrefined grid, generic rotations above 0.014.
+const SCREEN_MAX: f64 = 0.016;
+/// After refinement a line whose truncated mean exceeds this is dropped before the full test.
+const REFINED_MAX: f64 = 0.012;
+
+/// Probe points of a line refinement ([`refine_line`](super::refine::refine_line)) and of each
+/// offset step of `Ctx::move_line`.
+pub(super) const REFINE_PROBES: usize = 800;
+/// Distances are capped at this (units of d) in a refinement's truncated mean and in the cheap
+/// first test of [`Ctx::pass_stats`].
+pub(super) const REFINE_CAP: f64 = 0.03;
+
+impl Ctx<'_> {
+    pub(super) fn stats(&self, r: &UnitQuaternion<f64>, offset: &Vector3<f64>) -> TestStats {
+        self.test.stats(r, offset)
+    }
+
+    pub(super) fn passes(&self, r: &UnitQuaternion<f64>, offset: &Vector3<f64>) -> bool {
+        self.pass_stats(r, offset).is_some()
+    }
+
+    /// The full statistics of `r` when it passes [`SymmetryCriteria::passes`], else `None`.
+    pub(super) fn pass_stats(
+        &self,
+        r: &UnitQuaternion<f64>,
+        offset: &Vector3<f64>,
+    ) -> Option<TestStats> {
+        // Cheap rejection first: a clear non-symmetry needs only a few hundred probe points.
+        if self
+            .test
+            .truncated_mean(r, offset, 400, REFINE_CAP, 2.0 * self.refined_max)
+            > 1.5 * self.refined_max
+        {
+            return None;
+        }
+        let s = self.watched_stats(r, offset, false)?;
+        self.opts
+            .criteria
+            .passes(&s, self.test.noise_floor, self.abs_floor)
+            .then_some(s)
+    }
+
+    /// The full statistics of `r` when it passes [`SymmetryCriteria::passes_continuous`].
+    pub(super) fn continuous_stats(
+        &self,
+        r: &UnitQuaternion<f64>,
+        offset: &Vector3<f64>,
+    ) -> Option<TestStats> {
+        let s = self.watched_stats(r, offset, true)?;
+        self.opts
+            .criteria
+            .passes_continuous(&s, self.test.noise_floor, self.abs_floor)
+            .then_some(s)
+    }
+
+    /// Full statistics over every probe point, or `None` as soon as a [`FailureWatch`] sees
+    /// that the (continuous or discrete) test cannot pass.
+    fn watched_stats(
+        &self,
+        r: &UnitQuaternion<f64>,
+        offset: &Vector3<f64>,
+        continuous: bool,
+    ) -> Option<TestStats> {
+        let mut watch = FailureWatch::new(
+            &self.opts.criteria,
+            self.test.noise_floor,
+            self.abs_floor,
+            self.test.n_probe(),
+            continuous,
+        );
+        let mut d = self
+            .test
+            .distances_or_give_up(r, offset, WATCH_EVERY, |d| watch.fails(d))?;
+        Some(stats_of(&mut d))
+    }
+}
