@@ -96,8 +96,9 @@ impl Mesh {
             return None;
         }
         let closed = |flags: TriMeshFlags| {
-            let mesh = TriMesh::with_flags(to_parry_points(&self.vertices), self.faces.clone(), flags)
-                .ok()?;
+            let mesh =
+                TriMesh::with_flags(to_parry_points(&self.vertices), self.faces.clone(), flags)
+                    .ok()?;
             // A non-manifold or inconsistently oriented mesh has no topology; a border
             // half-edge has no twin.
             let closed = mesh
@@ -241,8 +242,9 @@ impl Mesh {
                 let [a, b, c] = self.triangle(f).map(|v| v - center);
                 let area = 0.5 * (b - a).cross(&(c - a)).norm();
                 let s = a + b + c;
-                moment += (a * a.transpose() + b * b.transpose() + c * c.transpose() + s * s.transpose())
-                    * (area / 12.0);
+                moment +=
+                    (a * a.transpose() + b * b.transpose() + c * c.transpose() + s * s.transpose())
+                        * (area / 12.0);
                 weight += area;
             }
         }
@@ -333,7 +335,9 @@ fn hull_vertices(points: &[Point3<f64>]) -> Option<Vec<Point3<f64>>> {
     let input = to_parry_points(points);
     // parry3d reports degenerate input as an error, but near-degenerate input has made its
     // quickhull panic in the past; a failed hull only costs the exact fallback.
-    let hull = std::panic::catch_unwind(|| try_convex_hull(&input)).ok()?.ok()?;
+    let hull = std::panic::catch_unwind(|| try_convex_hull(&input))
+        .ok()?
+        .ok()?;
     let vertices: Vec<Point3<f64>> = hull.0.iter().map(|v| Point3::new(v.x, v.y, v.z)).collect();
     (vertices.len() >= 2).then_some(vertices)
 }
@@ -394,7 +398,11 @@ fn farthest_pair_from_extremes(points: &[Point3<f64>]) -> f64 {
     // Start from the candidate whose farthest point is farthest: a double normal of the hull.
     let Some(mut end) = candidates
         .iter()
-        .max_by(|a, b| (*a - candidates[0]).norm_squared().total_cmp(&(*b - candidates[0]).norm_squared()))
+        .max_by(|a, b| {
+            (*a - candidates[0])
+                .norm_squared()
+                .total_cmp(&(*b - candidates[0]).norm_squared())
+        })
         .copied()
     else {
         return 0.0;
@@ -447,13 +455,19 @@ mod tests {
     #[test]
     fn volume_properties_of_a_box() {
         let (a, b, c) = (1.0, 2.0, 4.0);
-        let solid = shapes::cuboid(a / 2.0, b / 2.0, c / 2.0, 2).volume_properties().expect("closed");
+        let solid = shapes::cuboid(a / 2.0, b / 2.0, c / 2.0, 2)
+            .volume_properties()
+            .expect("closed");
         assert_relative_eq!(solid.volume, a * b * c, epsilon = 1e-9);
         assert_relative_eq!(solid.centroid, Point3::origin(), epsilon = 1e-9);
         let mut moments = solid.principal_inertia;
         moments.sort_by(f64::total_cmp);
         let m = a * b * c / 12.0;
-        let expected = [m * (a * a + b * b), m * (a * a + c * c), m * (b * b + c * c)];
+        let expected = [
+            m * (a * a + b * b),
+            m * (a * a + c * c),
+            m * (b * b + c * c),
+        ];
         for (got, want) in moments.iter().zip(expected) {
             assert_relative_eq!(*got, want, epsilon = 1e-9);
         }
@@ -504,7 +518,11 @@ mod tests {
             .sample_surface(200_000, 1)
             .principal_axes(&Point3::origin());
         for k in 0..3 {
-            assert_relative_eq!(exact.variances[k], sampled.variances[k], max_relative = 0.02);
+            assert_relative_eq!(
+                exact.variances[k],
+                sampled.variances[k],
+                max_relative = 0.02
+            );
             assert!(exact.axes[k].dot(&sampled.axes[k]).abs() > 0.999);
         }
     }

@@ -195,7 +195,7 @@ impl Mesh {
 
     /// Checks the invariants every analysis relies on: at least one vertex, finite coordinates,
     /// face indices in range, non-zero extent and (for meshes) non-zero surface area.
-    pub(crate) fn validate(&self) -> Result<()> {
+    fn validate(&self) -> Result<()> {
         let fail = |p| Err(Error::mesh(&self.source, p));
         if self.vertices.is_empty() {
             return fail(MeshProblem::NoVertices);

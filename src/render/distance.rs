@@ -24,7 +24,9 @@ pub fn closest_point_on_triangle(
     let v = |q: &Point3<f64>| Vector::new(q.x, q.y, q.z);
     // Solid: a point in the triangle's plane and inside it projects onto itself. parry3d
     // projects a degenerate (collinear) triangle onto its longest edge.
-    let q = Triangle::new(v(a), v(b), v(c)).project_local_point(v(p), true).point;
+    let q = Triangle::new(v(a), v(b), v(c))
+        .project_local_point(v(p), true)
+        .point;
     Point3::new(q.x, q.y, q.z)
 }
 
@@ -118,7 +120,11 @@ mod tests {
     fn triangle_with_two_equal_corners_is_its_edge() {
         let (a, c) = (Point3::origin(), Point3::new(2.0, 0.0, 0.0));
         let p = Point3::new(1.0, 1.0, 0.0);
-        assert_relative_eq!(point_triangle_distance(&p, &a, &a, &c), 1.0, epsilon = 1e-12);
+        assert_relative_eq!(
+            point_triangle_distance(&p, &a, &a, &c),
+            1.0,
+            epsilon = 1e-12
+        );
         assert_relative_eq!(
             closest_point_on_triangle(&p, &a, &a, &c),
             Point3::new(1.0, 0.0, 0.0),

@@ -445,16 +445,10 @@ pub fn log_object(rec: &RecordingStream, root: &str, input: &VizInput) -> Result
         )?;
     } else {
         let mut m = Mesh3D::new(positions).with_triangle_indices(mesh.faces().iter().copied());
-        if let Some(n) = mesh
-            .normals()
-            .filter(|n| n.len() == mesh.vertices().len())
-        {
+        if let Some(n) = mesh.normals().filter(|n| n.len() == mesh.vertices().len()) {
             m = m.with_vertex_normals(n.iter().map(v3));
         }
-        match mesh
-            .colors()
-            .filter(|c| c.len() == mesh.vertices().len())
-        {
+        match mesh.colors().filter(|c| c.len() == mesh.vertices().len()) {
             Some(cols) => m = m.with_vertex_colors(cols.iter().map(|&c| rgb(c))),
             None => m = m.with_albedo_factor(rerun::Rgba32::from_rgb(190, 190, 200)),
         }

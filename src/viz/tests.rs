@@ -309,7 +309,9 @@ fn axes_are_labelled_with_their_order() {
 fn mesh_is_centred_on_the_rotation_centre() {
     let offset = Vector3::new(100.0, -40.0, 7.0);
     let mesh = crate::mesh::shapes::pyramid(4, 50.0, 70.0)
-        .transformed(&nalgebra::Isometry3::translation(offset.x, offset.y, offset.z))
+        .transformed(&nalgebra::Isometry3::translation(
+            offset.x, offset.y, offset.z,
+        ))
         .unwrap();
     let f = Fixture::new(mesh, LossKind::Amgpd);
     let (logged, _) = record(&[f.input("p")]);

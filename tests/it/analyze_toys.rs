@@ -168,7 +168,10 @@ fn inconsistent_meshes_cannot_be_built() {
     for (vertices, faces, expected) in cases {
         let err = Mesh::new("bad.ply", vertices, faces).expect_err(expected);
         let text = err.to_string();
-        assert!(text.contains(expected) && text.contains("bad.ply"), "{text}");
+        assert!(
+            text.contains(expected) && text.contains("bad.ply"),
+            "{text}"
+        );
         assert!(matches!(err, gpsym::Error::Mesh { .. }), "{text}");
     }
     // The same checks guard every way to a new mesh from a valid one.

@@ -63,7 +63,8 @@ fn noisy_and_sampled_high_order_objects_keep_their_order() {
     for n in [7, 13, 17, 24] {
         for (name, mesh, group) in named_objects(n) {
             let d = mesh.diameter();
-            let noisy = with_vertex_noise(&subdivided(&subdivided(&mesh)), 0.003 * d, 1).expect("noise");
+            let noisy =
+                with_vertex_noise(&subdivided(&subdivided(&mesh)), 0.003 * d, 1).expect("noise");
             let cloud = point_cloud(&mesh, 30_000, 0.001 * d, 1).expect("cloud");
             objects.push((format!("{name} + noise"), noisy, group));
             objects.push((format!("{name} as a cloud"), cloud, group));

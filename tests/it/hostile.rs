@@ -457,7 +457,9 @@ fn coordinates_near_1e155_are_rejected_not_an_infinite_diameter() {
         .map(|line| {
             let coords: Option<Vec<f64>> = line.split(' ').map(|w| w.parse().ok()).collect();
             match coords {
-                Some(c) if c.len() == 3 => format!("{:e} {:e} {:e}\n", c[0] * 1e155, c[1] * 1e155, c[2] * 1e155),
+                Some(c) if c.len() == 3 => {
+                    format!("{:e} {:e} {:e}\n", c[0] * 1e155, c[1] * 1e155, c[2] * 1e155)
+                }
                 _ => format!("{line}\n"),
             }
         })

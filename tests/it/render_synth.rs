@@ -43,7 +43,11 @@ fn rendered_depth_of_real_meshes_lies_on_the_posed_mesh() {
         assert!(n > 5000, "{}: {n} pixels", mesh.source().display());
         let d = surface_distances_mm(&img.depth_mm, &mask, &cam, &posed_triangles(&obj), n / 400);
         let worst = d.iter().cloned().fold(0.0, f64::max);
-        assert!(worst < 0.01, "{}: worst {worst} mm", mesh.source().display());
+        assert!(
+            worst < 0.01,
+            "{}: worst {worst} mm",
+            mesh.source().display()
+        );
         assert_eq!(silhouette(&obj, &cam).unwrap(), mask);
     }
 }
