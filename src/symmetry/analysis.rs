@@ -222,9 +222,9 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
         });
     }
 
-    let pa = mesh
-        .sample_surface(opts.n_probe, opts.seed ^ 0x51)
-        .principal_axes(&centroid);
+    // The exact second moments of the surface (of the points, for a cloud): no sampling seed
+    // moves the candidate axes.
+    let pa = mesh.principal_axes(&centroid);
     let (detections, rejected_seeds) = ctx.search(&pa);
     let n_lines = detections.len();
     // Axis lines of several axes must meet in one point: the centroid. A lone axis keeps its

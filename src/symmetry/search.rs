@@ -23,6 +23,50 @@ const SCREEN_CAP: f64 = 0.03;
 /// The most seed directions the screened candidates are clustered into (the unique principal
 /// axis of a degenerate pair may add one more).
 const MAX_SEEDS: usize = 6;
+/// A candidate direction of the screen.
+struct Candidate {
+    dir: Unit<Vector3<f64>>,
+    /// The orders screened.
+    orders: Vec<u32>,
+}
+
+impl Candidate {
+    fn new(dir: Unit<Vector3<f64>>, orders: &[u32]) -> Candidate {
+        Candidate {
+            dir,
+            orders: orders.to_vec(),
+        }
+    }
+}
+
+/// A candidate that passed the screen: its best order and that order's score.
+struct Screened {
+    dir: Unit<Vector3<f64>>,
+    score: f64,
+    order: u32,
+}
+
+/// The degeneracy of the principal variances: two count as equal within 12 % of the largest.
+#[derive(Debug, Clone, Copy)]
+struct Inertia {
+    degenerate_01: bool,
+    degenerate_12: bool,
+}
+
+impl Inertia {
+    fn of(pa: &crate::mesh::PrincipalAxes) -> Inertia {
+        let v = pa.variances;
+        let scale = v[2].max(1e-300);
+        let tau = 0.12;
+        Inertia {
+            degenerate_01: (v[1] - v[0]) / scale < tau,
+            degenerate_12: (v[2] - v[1]) / scale < tau,
+        }
+    }
+}
+
+/// A seed of the refinement: direction and screened order.
+type Seed = (Unit<Vector3<f64>>, u32);
 
 impl Ctx<'_> {
     pub(super) fn rot(line: &AxisLine, angle: f64) -> UnitQuaternion<f64> {
@@ -38,47 +82,54 @@ impl Ctx<'_> {
         &self,
         pa: &crate::mesh::PrincipalAxes,
     ) -> (Vec<Detection>, Vec<RejectedSeed>) {
-        let v = pa.variances;
-        let scale = v[2].max(1e-300);
-        let tau = 0.12;
-        let deg01 = (v[1] - v[0]) / scale < tau;
-        let deg12 = (v[2] - v[1]) / scale < tau;
+        let inertia = Inertia::of(pa);
+        let screened: Vec<Screened> = self
+            .candidates(pa, inertia)
+            .par_iter()
+            .filter_map(|c| self.screen(c))
+            .collect();
+        let seeds = self.seeds(&screened, pa, inertia);
+        self.refine_seeds(&seeds)
+    }
+
+    /// The candidate directions, from the inertia structure ([`Ctx::search`]).
+    fn candidates(&self, pa: &crate::mesh::PrincipalAxes, inertia: Inertia) -> Vec<Candidate> {
         // Screening looks at orders up to 6: smaller angles move the surface too little to tell
         // a symmetry from a near miss. Higher orders are decided on the refined line.
         let all_orders: Vec<u32> = (2..=self.opts.max_order.min(6)).collect();
-        let mut candidates: Vec<(Unit<Vector3<f64>>, Vec<u32>)> = Vec::new();
-        let cone = |e: &Unit<Vector3<f64>>,
-                    orders: &[u32],
-                    out: &mut Vec<(Unit<Vector3<f64>>, Vec<u32>)>| {
-            out.push((*e, orders.to_vec()));
+        let mut candidates: Vec<Candidate> = Vec::new();
+        let cone = |e: &Unit<Vector3<f64>>, orders: &[u32], out: &mut Vec<Candidate>| {
+            out.push(Candidate::new(*e, orders));
             let (u, w) = perpendicular_basis(e);
-            for ring in [0.05f64, 0.10, 0.15] {
+            // Out to 0.35 rad (20°): asymmetric details tilt the inertia frame off the axes of
+            // the symmetric part (T-LESS obj 11: its flip axis lies 13° from a principal axis).
+            for ring in [0.05f64, 0.10, 0.15, 0.20, 0.25, 0.30, 0.35] {
                 let n = (ring * 60.0) as usize;
                 for k in 0..n {
                     let phi = TAU * k as f64 / n as f64;
                     let d = e.into_inner()
                         + (u.into_inner() * phi.cos() + w.into_inner() * phi.sin()) * ring;
-                    out.push((Unit::new_normalize(d), orders.to_vec()));
+                    out.push(Candidate::new(Unit::new_normalize(d), orders));
                 }
             }
         };
-        let circle = |e: &Unit<Vector3<f64>>, out: &mut Vec<(Unit<Vector3<f64>>, Vec<u32>)>| {
+        let circle = |e: &Unit<Vector3<f64>>, out: &mut Vec<Candidate>| {
             let (u, w) = perpendicular_basis(e);
             for k in 0..360 {
                 let phi = PI * k as f64 / 360.0;
-                out.push((
+                out.push(Candidate::new(
                     Unit::new_normalize(u.into_inner() * phi.cos() + w.into_inner() * phi.sin()),
-                    vec![2],
+                    &[2],
                 ));
             }
         };
-        match (deg01, deg12) {
+        match (inertia.degenerate_01, inertia.degenerate_12) {
             (true, true) => {
                 for d in crate::so3::fibonacci_sphere(6000)
                     .into_iter()
                     .filter(|d| d.z > 0.0 || (d.z == 0.0 && d.y >= 0.0))
                 {
-                    candidates.push((Unit::new_normalize(d), vec![2, 3, 4, 5, 6]));
+                    candidates.push(Candidate::new(Unit::new_normalize(d), &[2, 3, 4, 5, 6]));
                 }
                 for a in &pa.axes {
                     cone(a, &all_orders, &mut candidates);
@@ -98,55 +149,74 @@ impl Ctx<'_> {
                 }
             }
         }
-        // Screen: the best order per candidate direction by a cheap truncated mean.
-        let screened: Vec<(Unit<Vector3<f64>>, f64, u32)> = candidates
-            .par_iter()
-            .filter_map(|(dir, orders)| {
-                let line = AxisLine {
-                    dir: *dir,
-                    offset: Vector3::zeros(),
-                };
-                let best = orders
-                    .iter()
-                    .map(|&n| -> (f64, u32) {
-                        let r = Self::rot(&line, TAU / n as f64);
-                        // Two stages: most candidates are rejected on a couple of dozen points.
-                        let quick = self.test.truncated_mean(
-                            &r,
-                            &line.offset,
-                            48,
-                            SCREEN_CAP,
-                            1.25 * self.screen_max,
-                        );
-                        if quick > 1.25 * self.screen_max {
-                            return (f64::INFINITY, n);
-                        }
-                        (
-                            self.test.truncated_mean(
-                                &r,
-                                &line.offset,
-                                SCREEN_PROBES,
-                                SCREEN_CAP,
-                                self.screen_max,
-                            ),
-                            n,
-                        )
-                    })
-                    .fold((f64::INFINITY, 0), |a, b| if b.0 < a.0 { b } else { a });
-                (best.0 < self.screen_max).then_some((*dir, best.0, best.1))
+        candidates
+    }
+
+    /// Screens a candidate on the line through the centroid: its best order by a cheap
+    /// truncated mean, when that passes the screening bound.
+    fn screen(&self, c: &Candidate) -> Option<Screened> {
+        let (dir, orders) = (&c.dir, &c.orders);
+        let line = AxisLine {
+            dir: *dir,
+            offset: Vector3::zeros(),
+        };
+        let best = orders
+            .iter()
+            .map(|&n| -> (f64, u32) {
+                let r = Self::rot(&line, TAU / n as f64);
+                // Two stages: most candidates are rejected on a couple of dozen points.
+                let quick = self.test.truncated_mean(
+                    &r,
+                    &line.offset,
+                    48,
+                    SCREEN_CAP,
+                    1.25 * self.screen_max,
+                );
+                if quick > 1.25 * self.screen_max {
+                    return (f64::INFINITY, n);
+                }
+                (
+                    self.test.truncated_mean(
+                        &r,
+                        &line.offset,
+                        SCREEN_PROBES,
+                        SCREEN_CAP,
+                        self.screen_max,
+                    ),
+                    n,
+                )
             })
-            .collect();
-        // Cluster unsigned directions (best first), then refine and decide each cluster.
+            .fold((f64::INFINITY, 0), |a, b| if b.0 < a.0 { b } else { a });
+        (best.0 < self.screen_max).then_some(Screened {
+            dir: *dir,
+            score: best.0,
+            order: best.1,
+        })
+    }
+
+    /// The screened directions clustered into seeds (unsigned, best first, 8° apart, at most
+    /// [`MAX_SEEDS`]), and the unique principal axis of a degenerate pair at its best order.
+    fn seeds(
+        &self,
+        screened: &[Screened],
+        pa: &crate::mesh::PrincipalAxes,
+        inertia: Inertia,
+    ) -> Vec<Seed> {
         let mut order: Vec<usize> = (0..screened.len()).collect();
-        order.sort_by(|&a, &b| screened[a].1.total_cmp(&screened[b].1).then(a.cmp(&b)));
-        let mut seeds: Vec<(Unit<Vector3<f64>>, u32)> = Vec::new();
+        order.sort_by(|&a, &b| {
+            screened[a]
+                .score
+                .total_cmp(&screened[b].score)
+                .then(a.cmp(&b))
+        });
+        let mut seeds: Vec<Seed> = Vec::new();
         for i in order {
-            let d = screened[i].0;
+            let d = screened[i].dir;
             if seeds
                 .iter()
                 .all(|s| s.0.dot(&d).abs() < (8f64).to_radians().cos())
             {
-                seeds.push((d, screened[i].2));
+                seeds.push((d, screened[i].order));
                 if seeds.len() == MAX_SEEDS {
                     break;
                 }
@@ -155,7 +225,7 @@ impl Ctx<'_> {
         // The unique principal axis of a degenerate pair may carry any order, also ones with no
         // divisor up to 6 (7, 11, 13, ...) that the screen above does not look at: seed it with
         // its best order over the whole range.
-        let unique = match (deg01, deg12) {
+        let unique = match (inertia.degenerate_01, inertia.degenerate_12) {
             (true, false) => Some(pa.axes[2]),
             (false, true) => Some(pa.axes[0]),
             _ => None,
@@ -188,11 +258,16 @@ impl Ctx<'_> {
                 }
             }
         }
-        // Best seeds first, two at a time; a seed within 8° of a line already found is skipped.
+        seeds
+    }
+
+    /// Refines and decides the seeds, best first, two at a time (a seed within 8° of a line
+    /// already found is skipped); returns the distinct detections and the rejected seeds.
+    fn refine_seeds(&self, seeds: &[Seed]) -> (Vec<Detection>, Vec<RejectedSeed>) {
         let mut out: Vec<Detection> = Vec::new();
         let mut rejected: Vec<RejectedSeed> = Vec::new();
         for chunk in seeds.chunks(2) {
-            let todo: Vec<(Unit<Vector3<f64>>, u32)> = chunk
+            let todo: Vec<Seed> = chunk
                 .iter()
                 .copied()
                 .filter(|(d, _)| {
