@@ -10,7 +10,7 @@
 use super::analysis::{Ctx, Detection, REFINE_CAP, REFINE_PROBES};
 use super::closure::canonical;
 use super::evidence::RejectedSeed;
-use super::refine::{perpendicular_basis, refine_line, AxisLine};
+use super::refine::{line_score, perpendicular_basis, refine_line, AxisLine};
 use nalgebra::{Unit, UnitQuaternion, Vector3};
 use rayon::prelude::*;
 use std::f64::consts::{PI, TAU};
@@ -46,11 +46,17 @@ struct Screened {
     order: u32,
 }
 
-/// The degeneracy of the principal variances: two count as equal within 12 % of the largest.
+/// The inertia structure the candidates come from: which principal variances count as equal
+/// (within 12 % of the largest), and the principal axes with a canonical sign.
 #[derive(Debug, Clone, Copy)]
 struct Inertia {
     degenerate_01: bool,
     degenerate_12: bool,
+    /// The principal axes, variances ascending, each with its largest component positive. The
+    /// exact moments of a symmetric shape leave an eigenvector's sign (and a degenerate pair's
+    /// vectors) to rounding, which differs with the scale; with the sign fixed, only the
+    /// well-defined axes are used.
+    axes: [Unit<Vector3<f64>>; 3],
 }
 
 impl Inertia {
@@ -61,6 +67,7 @@ impl Inertia {
         Inertia {
             degenerate_01: (v[1] - v[0]) / scale < tau,
             degenerate_12: (v[2] - v[1]) / scale < tau,
+            axes: pa.axes.map(canonical),
         }
     }
 }
@@ -84,16 +91,17 @@ impl Ctx<'_> {
     ) -> (Vec<Detection>, Vec<RejectedSeed>) {
         let inertia = Inertia::of(pa);
         let screened: Vec<Screened> = self
-            .candidates(pa, inertia)
+            .candidates(inertia)
             .par_iter()
             .filter_map(|c| self.screen(c))
             .collect();
-        let seeds = self.seeds(&screened, pa, inertia);
+        let seeds = self.seeds(&screened, inertia);
         self.refine_seeds(&seeds)
     }
 
     /// The candidate directions, from the inertia structure ([`Ctx::search`]).
-    fn candidates(&self, pa: &crate::mesh::PrincipalAxes, inertia: Inertia) -> Vec<Candidate> {
+    fn candidates(&self, inertia: Inertia) -> Vec<Candidate> {
+        let axes = &inertia.axes;
         // Screening looks at orders up to 6: smaller angles move the surface too little to tell
         // a symmetry from a near miss. Higher orders are decided on the refined line.
         let all_orders: Vec<u32> = (2..=self.opts.max_order.min(6)).collect();
@@ -131,20 +139,23 @@ impl Ctx<'_> {
                 {
                     candidates.push(Candidate::new(Unit::new_normalize(d), &[2, 3, 4, 5, 6]));
                 }
-                for a in &pa.axes {
-                    cone(a, &all_orders, &mut candidates);
+                // No principal axis is defined (the exact moments of a cube or a regular prism
+                // leave its eigenvectors to rounding, which differs with the scale): the cones
+                // go about the model's own axes, where CAD puts symmetry axes.
+                for a in [Vector3::x_axis(), Vector3::y_axis(), Vector3::z_axis()] {
+                    cone(&a, &all_orders, &mut candidates);
                 }
             }
             (true, false) => {
-                cone(&pa.axes[2], &all_orders, &mut candidates);
-                circle(&pa.axes[2], &mut candidates);
+                cone(&axes[2], &all_orders, &mut candidates);
+                circle(&axes[2], &mut candidates);
             }
             (false, true) => {
-                cone(&pa.axes[0], &all_orders, &mut candidates);
-                circle(&pa.axes[0], &mut candidates);
+                cone(&axes[0], &all_orders, &mut candidates);
+                circle(&axes[0], &mut candidates);
             }
             (false, false) => {
-                for a in &pa.axes {
+                for a in axes {
                     cone(a, &[2], &mut candidates);
                 }
             }
@@ -196,12 +207,7 @@ impl Ctx<'_> {
 
     /// The screened directions clustered into seeds (unsigned, best first, 8° apart, at most
     /// [`MAX_SEEDS`]), and the unique principal axis of a degenerate pair at its best order.
-    fn seeds(
-        &self,
-        screened: &[Screened],
-        pa: &crate::mesh::PrincipalAxes,
-        inertia: Inertia,
-    ) -> Vec<Seed> {
+    fn seeds(&self, screened: &[Screened], inertia: Inertia) -> Vec<Seed> {
         let mut order: Vec<usize> = (0..screened.len()).collect();
         order.sort_by(|&a, &b| {
             screened[a]
@@ -226,8 +232,8 @@ impl Ctx<'_> {
         // divisor up to 6 (7, 11, 13, ...) that the screen above does not look at: seed it with
         // its best order over the whole range.
         let unique = match (inertia.degenerate_01, inertia.degenerate_12) {
-            (true, false) => Some(pa.axes[2]),
-            (false, true) => Some(pa.axes[0]),
+            (true, false) => Some(inertia.axes[2]),
+            (false, true) => Some(inertia.axes[0]),
             _ => None,
         };
         if let Some(e) = unique {
@@ -340,9 +346,7 @@ impl Ctx<'_> {
         // Cheap gate: the seed must improve to a plausible score on a small probe set first.
         let (coarse, coarse_score) =
             refine_line(self.test, start, &angle_set, false, 300, REFINE_CAP, 0.02);
-        if coarse_score > 2.0 * self.refined_max {
-            return None;
-        }
+        let (coarse, _) = self.within_gate(coarse, coarse_score, &angle_set, 300)?;
         let (line, score) = refine_line(
             self.test,
             coarse,
@@ -352,9 +356,7 @@ impl Ctx<'_> {
             REFINE_CAP,
             0.005,
         );
-        if score > 2.0 * self.refined_max {
-            return None;
-        }
+        let (line, score) = self.within_gate(line, score, &angle_set, REFINE_PROBES)?;
         let line = AxisLine {
             dir: canonical(line.dir),
             offset: line.offset,
@@ -373,6 +375,45 @@ impl Ctx<'_> {
             Some(d) if !d.provisional => Some(self.refine_on_large_turns(d, &angle_set)),
             moved => provisional.or(moved),
         }
+    }
+
+    /// `line` and its refinement `score` when that passes the gate (2 × the refined bound), else
+    /// the line moved off the centroid by ICP offset steps, with its score, when that one passes,
+    /// else `None`: asymmetric
+    /// features shift the centroid off an axis (T-LESS obj 12 and 26: 0.5–1 % d on their
+    /// perturbed copies), and a half turn about a line 1 % d away moves the surface by 2 % d.
+    fn within_gate(
+        &self,
+        line: AxisLine,
+        score: f64,
+        angles: &[f64],
+        n_probe: usize,
+    ) -> Option<(AxisLine, f64)> {
+        let gate = 2.0 * self.refined_max;
+        if score <= gate {
+            return Some((line, score));
+        }
+        let moved = self.offset_steps(line, angles, n_probe);
+        let moved_score = line_score(self.test, &moved, angles, n_probe, REFINE_CAP);
+        (moved_score <= gate && moved.offset.norm() <= self.opts.criteria.max_axis_offset)
+            .then_some((moved, moved_score))
+    }
+
+    /// Four ICP offset updates of `line` on the large angles among `angles` (a half turn
+    /// without any), the direction kept.
+    fn offset_steps(&self, mut line: AxisLine, angles: &[f64], n_probe: usize) -> AxisLine {
+        let big: Vec<f64> = angles.iter().copied().filter(|a| *a > 0.5).collect();
+        let angles_for_offset = if big.is_empty() { vec![PI] } else { big };
+        for _ in 0..4 {
+            let mut o = Vector3::zeros();
+            for &a in &angles_for_offset {
+                o += self
+                    .test
+                    .offset_step(&line.dir, &line.offset, a, n_probe, 0.02);
+            }
+            line.offset = o / angles_for_offset.len() as f64;
+        }
+        line
     }
 
     /// A line refined on a small angle only (an order above 4 found by screening at 2π/n) is
@@ -411,18 +452,8 @@ impl Ctx<'_> {
     /// Moves the axis line to where the rotated surface lands best: ICP-style offset updates
     /// alternating with a direction refinement.
     fn move_line(&self, mut line: AxisLine, angles: &[f64]) -> AxisLine {
-        let big: Vec<f64> = angles.iter().copied().filter(|a| *a > 0.5).collect();
-        let angles_for_offset = if big.is_empty() { vec![PI] } else { big };
         for round in 0..2 {
-            for _ in 0..4 {
-                let mut o = Vector3::zeros();
-                for &a in &angles_for_offset {
-                    o += self
-                        .test
-                        .offset_step(&line.dir, &line.offset, a, REFINE_PROBES, 0.02);
-                }
-                line.offset = o / angles_for_offset.len() as f64;
-            }
+            line = self.offset_steps(line, angles, REFINE_PROBES);
             if round == 0 {
                 let (l, _) = refine_line(
                     self.test,
