@@ -190,13 +190,90 @@ pub struct AnalyzeReport {
     pub near_symmetries: Option<Vec<RotationEvidence>>,
 }
 
+/// A loss construction a certificate names or rejected; in JSON "paper_gp", "es6d_gp" or
+/// "group_distance".
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Construction {
+    /// A(M)GPD on the GP built in the paper's style.
+    PaperGp,
+    /// A(M)GPD on the GP built in ES6D's code's style.
+    Es6dGp,
+    /// The group symmetric distance GSD on the symmetry set.
+    GroupDistance,
+}
+
+impl Construction {
+    /// The construction of a GP built in `style`.
+    pub fn of_style(style: crate::gp::GpStyle) -> Construction {
+        match style {
+            crate::gp::GpStyle::Paper => Construction::PaperGp,
+            crate::gp::GpStyle::Es6d => Construction::Es6dGp,
+        }
+    }
+
+    /// The name in reports: "paper_gp", "es6d_gp", "group_distance".
+    pub fn name(self) -> &'static str {
+        match self {
+            Construction::PaperGp => "paper_gp",
+            Construction::Es6dGp => "es6d_gp",
+            Construction::GroupDistance => "group_distance",
+        }
+    }
+}
+
+impl std::fmt::Display for Construction {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The distance a certificate validated; in JSON "AGPD", "MGPD" or "GSD".
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum CertifiedMetric {
+    /// The average grouped-primitive distance.
+    #[serde(rename = "AGPD")]
+    Agpd,
+    /// The maximum grouped-primitive distance (category 2).
+    #[serde(rename = "MGPD")]
+    Mgpd,
+    /// The group symmetric distance ([`crate::metric::GroupDistance`]).
+    #[serde(rename = "GSD")]
+    Gsd,
+}
+
+impl CertifiedMetric {
+    /// The A(M)GPD a GP calls for.
+    pub fn of_gp(gp: &GroupedPrimitives) -> CertifiedMetric {
+        match gp.metric {
+            crate::gp::GpMetric::Agpd => CertifiedMetric::Agpd,
+            crate::gp::GpMetric::Mgpd => CertifiedMetric::Mgpd,
+        }
+    }
+
+    /// The name in reports: "AGPD", "MGPD", "GSD".
+    pub fn name(self) -> &'static str {
+        match self {
+            CertifiedMetric::Agpd => "AGPD",
+            CertifiedMetric::Mgpd => "MGPD",
+            CertifiedMetric::Gsd => crate::metric::GSD_NAME,
+        }
+    }
+}
+
+impl std::fmt::Display for CertifiedMetric {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// A construction that was validated and failed, before the one the certificate names.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RejectedConstruction {
-    /// Which construction ("paper_gp", "es6d_gp").
-    pub construction: String,
-    /// Its distance ("AGPD", "MGPD").
-    pub metric: String,
+    /// Which construction.
+    pub construction: Construction,
+    /// Its distance (AGPD or MGPD).
+    pub metric: CertifiedMetric,
     /// Distinct minima of its landscape.
     pub minima: usize,
     /// How many of them are incorrect.
@@ -208,11 +285,11 @@ pub struct RejectedConstruction {
 /// The certificate of the report: the landscape validation of the loss the report emits.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Certificate {
-    /// The certified distance: "AGPD" / "MGPD" on the report's `gp`, or "GSD" (the group
-    /// symmetric distance on the report's symmetry set, [`crate::metric::GroupDistance`]).
-    pub metric: String,
-    /// The construction certified: "paper_gp", "es6d_gp" or "group_distance".
-    pub construction: String,
+    /// The certified distance: AGPD / MGPD on the report's `gp`, or GSD (the group symmetric
+    /// distance on the report's symmetry set, [`crate::metric::GroupDistance`]).
+    pub metric: CertifiedMetric,
+    /// The construction certified.
+    pub construction: Construction,
     /// SO(3) samples of the validation.
     pub samples: usize,
     /// Their covering radius, degrees.

@@ -217,14 +217,6 @@ impl SampleSet {
     }
 }
 
-/// The name of the construction a report's GP was built with ("paper_gp" / "es6d_gp").
-pub fn gp_construction_name(style: crate::gp::GpStyle) -> &'static str {
-    match style {
-        crate::gp::GpStyle::Paper => "paper_gp",
-        crate::gp::GpStyle::Es6d => "es6d_gp",
-    }
-}
-
 /// Certifies the loss of an analysed object: validates its own A(M)GPD on the report's GP
 /// (built in `style`); if that has an incorrect minimum or misses a symmetry, validates the
 /// group distance GSD instead (only correct minima by construction). Returns the certificate
@@ -244,7 +236,7 @@ pub fn gp_construction_name(style: crate::gp::GpStyle) -> &'static str {
 /// let set = SampleSet::shared(5000, 12);
 /// let c = certify(&an, GpStyle::Paper, &ValidationOptions::default(), &set).unwrap();
 /// assert!(c.valid);
-/// assert_eq!(c.metric, "AGPD");
+/// assert_eq!(c.metric, gpsym::report::CertifiedMetric::Agpd);
 /// ```
 pub fn certify(
     analysed: &Analysed,
@@ -276,11 +268,12 @@ pub fn certify_validated(
     opts: &ValidationOptions,
     set: &SampleSet,
 ) -> Result<Certified> {
-    use crate::report::{Certificate, RejectedConstruction};
+    use crate::report::{Certificate, CertifiedMetric, Construction, RejectedConstruction};
     let own = validate_object_on(analysed, LossKind::Amgpd, opts, set)?;
-    let certificate = |r: &ValidateReport, construction: &str, rejected| Certificate {
-        metric: r.metric.clone(),
-        construction: construction.to_string(),
+    let own_metric = CertifiedMetric::of_gp(&analysed.report.gp);
+    let certificate = |r: &ValidateReport, metric, construction, rejected| Certificate {
+        metric,
+        construction,
         samples: r.samples,
         covering_radius_deg: r.covering_radius_deg,
         minima: r.minima.len(),
@@ -297,21 +290,26 @@ pub fn certify_validated(
             rejected,
         }
     };
-    let first = gp_construction_name(style);
+    let first = Construction::of_style(style);
     if own.report.valid {
-        let c = certificate(&own.report, first, Vec::new());
+        let c = certificate(&own.report, own_metric, first, Vec::new());
         return Ok(done(own, c, Vec::new()));
     }
     let r = &own.report;
     let rejected = vec![RejectedConstruction {
-        construction: first.to_string(),
-        metric: r.metric.clone(),
+        construction: first,
+        metric: own_metric,
         minima: r.minima.len(),
         incorrect_minima: r.incorrect_minima,
         missed_symmetries: r.missed_symmetries.len(),
     }];
     let gsd = validate_object_on(analysed, LossKind::Gsd, opts, set)?;
-    let c = certificate(&gsd.report, "group_distance", rejected);
+    let c = certificate(
+        &gsd.report,
+        CertifiedMetric::Gsd,
+        Construction::GroupDistance,
+        rejected,
+    );
     Ok(done(gsd, c, vec![own]))
 }
 
@@ -380,7 +378,7 @@ pub fn study_row(
         group_order: an.symmetry.group.len(),
         es6d_wrong: wrong(&es6d_report),
         paper_wrong,
-        default_metric: cert.metric,
+        default_metric: cert.metric.name().to_string(),
         default_wrong,
         default_valid: cert.valid,
     })

@@ -119,7 +119,7 @@ pub fn plot_validation_report(
     };
     // A certified loss names what it replaced, so that the figure says why it is not A(M)GPD.
     let certified = report.certificate.as_ref().map_or(String::new(), |c| {
-        let rejected: Vec<&str> = c.rejected.iter().map(|r| r.metric.as_str()).collect();
+        let rejected: Vec<&str> = c.rejected.iter().map(|r| r.metric.name()).collect();
         if rejected.is_empty() {
             " (certified)".to_string()
         } else {

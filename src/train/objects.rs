@@ -97,7 +97,7 @@ impl ObjectModel {
     /// certificate.
     pub fn certified_loss(&self) -> Option<LossKind> {
         self.certificate.as_ref().map(|c| {
-            if c.valid && c.metric != "GSD" {
+            if c.valid && c.metric != crate::report::CertifiedMetric::Gsd {
                 LossKind::Amgpd
             } else {
                 LossKind::Gsd

@@ -217,9 +217,10 @@ fn gsd_loss_is_zero_at_every_symmetric_pose_and_equals_the_library_gsd() {
 fn certified_loss_is_the_objects_certified_amgpd_or_gsd() {
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(3);
     let (plain, _, _) = toy("square_pyramid.ply");
-    let certificate = |metric: &str, valid: bool| crate::report::Certificate {
-        metric: metric.into(),
-        construction: "paper_gp".into(),
+    use crate::report::{CertifiedMetric, Construction};
+    let certificate = |metric: CertifiedMetric, valid: bool| crate::report::Certificate {
+        metric,
+        construction: Construction::PaperGp,
         samples: 100_000,
         covering_radius_deg: 1.0,
         minima: 4,
@@ -231,17 +232,17 @@ fn certified_loss_is_the_objects_certified_amgpd_or_gsd() {
     let cases = [
         (None, None, LossKind::Gsd),
         (
-            Some(certificate("MGPD", true)),
+            Some(certificate(CertifiedMetric::Mgpd, true)),
             Some(LossKind::Amgpd),
             LossKind::Amgpd,
         ),
         (
-            Some(certificate("GSD", true)),
+            Some(certificate(CertifiedMetric::Gsd, true)),
             Some(LossKind::Gsd),
             LossKind::Gsd,
         ),
         (
-            Some(certificate("MGPD", false)),
+            Some(certificate(CertifiedMetric::Mgpd, false)),
             Some(LossKind::Gsd),
             LossKind::Gsd,
         ),

@@ -77,11 +77,11 @@ fn icosahedron_paper_agpd_has_wrong_minima_and_the_certificate_falls_back_to_gsd
     let set = SampleSet::shared(100_000, 12);
     let c = certify(&an, GpStyle::Paper, &ValidationOptions::default(), &set).expect("certify");
     assert_eq!(c.rejected.len(), 1, "{c:?}");
-    assert_eq!(c.rejected[0].metric, "AGPD");
+    assert_eq!(c.rejected[0].metric, gpsym::report::CertifiedMetric::Agpd);
     assert!(c.rejected[0].incorrect_minima > 0, "{c:?}");
     assert!(c.valid, "{c:?}");
-    assert_eq!(c.metric, "GSD");
-    assert_eq!(c.construction, "group_distance");
+    assert_eq!(c.metric, gpsym::report::CertifiedMetric::Gsd);
+    assert_eq!(c.construction, gpsym::report::Construction::GroupDistance);
     // All 60 rotations are minima of GSD, and nothing else.
     assert_eq!((c.minima, c.incorrect_minima), (60, 0));
 }
@@ -98,7 +98,11 @@ fn three_blade_propeller_passes_with_its_own_mgpd_and_with_gsd() {
     let set = SampleSet::shared(20_000, 12);
     let opts = ValidationOptions::default();
     let c = certify(&an, GpStyle::Paper, &opts, &set).expect("certify");
-    assert_eq!((c.metric.as_str(), c.valid), ("MGPD", true), "{c:?}");
+    assert_eq!(
+        (c.metric, c.valid),
+        (gpsym::report::CertifiedMetric::Mgpd, true),
+        "{c:?}"
+    );
     assert!(c.rejected.is_empty());
     let gsd = validate_object_on(&an, LossKind::Gsd, &opts, &set).expect("validate");
     assert!(gsd.report.valid, "{:?}", gsd.report.worst_incorrect);
