@@ -373,8 +373,37 @@ impl Ctx<'_> {
         let line = self.move_line(line, &angle_set);
         match self.decide_order(line) {
             Some(d) if !d.provisional => Some(self.refine_on_large_turns(d, &angle_set)),
-            moved => provisional.or(moved),
+            moved => provisional
+                .or(moved)
+                .or_else(|| self.refine_jointly(line, &angle_set)),
         }
+    }
+
+    /// A last try for a line that moving did not make pass but that lands nearly well enough
+    /// (its score within 1.5 × the refined bound): direction and position refined together,
+    /// then the order decided. The alternation of direction and offset refinements stalls on a
+    /// tilted line off the centroid (T-LESS obj 12 with vertex noise: 0.6° and 0.5 % d).
+    fn refine_jointly(&self, line: AxisLine, angles: &[f64]) -> Option<Detection> {
+        let score = line_score(self.test, &line, angles, REFINE_PROBES, REFINE_CAP);
+        if score > 1.5 * self.refined_max {
+            return None;
+        }
+        let (joint, _) = refine_line(
+            self.test,
+            line,
+            angles,
+            true,
+            REFINE_PROBES,
+            REFINE_CAP,
+            0.003,
+        );
+        let joint = AxisLine {
+            dir: canonical(joint.dir),
+            offset: joint.offset,
+        };
+        self.decide_order(joint)
+            .filter(|d| !d.provisional)
+            .map(|d| self.refine_on_large_turns(d, angles))
     }
 
     /// `line` and its refinement `score` when that passes the gate (2 × the refined bound), else
