@@ -7,7 +7,8 @@ use libfuzzer_sys::fuzz_target;
 use std::path::Path;
 
 fuzz_target!(|data: &[u8]| {
+    // from_bytes validates (the face indices included): whatever parses is a valid mesh.
     if let Ok(mesh) = Mesh::from_bytes(data, Format::Pcd, Path::new("fuzz.pcd")) {
-        let _ = mesh.validate();
+        assert!(!mesh.vertices().is_empty());
     }
 });

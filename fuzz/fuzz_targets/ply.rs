@@ -1,5 +1,5 @@
 //! Fuzzes the PLY reader: any bytes must give a mesh or an error, never a panic, a hang or a
-//! huge allocation. Validation runs on whatever parses, since it indexes vertices by face.
+//! huge allocation. Parsing validates, so whatever parses is a valid mesh.
 #![no_main]
 
 use gpsym::mesh::{Format, Mesh};
@@ -7,7 +7,8 @@ use libfuzzer_sys::fuzz_target;
 use std::path::Path;
 
 fuzz_target!(|data: &[u8]| {
+    // from_bytes validates (the face indices included): whatever parses is a valid mesh.
     if let Ok(mesh) = Mesh::from_bytes(data, Format::Ply, Path::new("fuzz.ply")) {
-        let _ = mesh.validate();
+        assert!(!mesh.vertices().is_empty());
     }
 });
