@@ -1,5 +1,5 @@
 //! Fuzzes the PCD reader: any bytes must give a mesh or an error, never a panic, a hang or a
-//! huge allocation. Validation runs on whatever parses.
+//! huge allocation. Parsing validates, so whatever parses is a valid mesh.
 #![no_main]
 
 use gpsym::mesh::{Format, Mesh};
