@@ -119,15 +119,15 @@ impl Mesh {
     /// exact mass properties; `None` unless the mesh is closed ([`Mesh::is_closed`]) and
     /// encloses a volume.
     pub fn volume_properties(&self) -> Option<VolumeProperties> {
-        let welded = self.closed_surface()?;
+        let surface = self.closed_surface()?;
         // Relative to a vertex: the volume integral stays well conditioned far from the origin.
         let o = self.vertices[0].coords;
-        let shifted: Vec<ParryVector> = welded
+        let shifted: Vec<ParryVector> = surface
             .vertices()
             .iter()
             .map(|v| ParryVector::new(v.x - o.x, v.y - o.y, v.z - o.z))
             .collect();
-        let mass = MassProperties::from_trimesh(1.0, &shifted, welded.indices());
+        let mass = MassProperties::from_trimesh(1.0, &shifted, surface.indices());
         let volume = mass.mass();
         if !(volume.is_finite() && volume > 1e-12 * self.bounding_box_diagonal().powi(3)) {
             return None;
