@@ -4,8 +4,11 @@
 //! - [`Mesh::load`]: read a `.ply` (ascii / binary little / big endian), `.obj` or `.pcd` file,
 //!   validated (face indices, finite coordinates, non-empty, non-degenerate).
 //! - [`Mesh::sample_surface`]: deterministic area-weighted surface samples (vertices for point clouds).
-//! - [`Mesh::centroid`], [`Mesh::diameter`], [`Mesh::principal_axes`]: the shape quantities the
-//!   symmetry analysis works from.
+//! - [`Mesh::new`], [`Mesh::with_vertices`], [`Mesh::transformed`]: the other ways to a mesh,
+//!   each validated the same way (a `Mesh`'s fields are private, so every `Mesh` is valid).
+//! - [`Mesh::centroid`], [`Mesh::diameter`], [`Mesh::principal_axes`],
+//!   [`Mesh::volume_properties`]: the shape quantities the symmetry analysis works from, exact
+//!   (parry3d's convex hull, topology and mass properties; docs in `geometry.rs`).
 //! - [`find_meshes`], [`scan_meshes`]: every mesh file under a directory, recursively, in sorted
 //!   order, each file once (symlink loops are safe), non-regular files skipped and listed.
 //! - [`shapes`] (toy assets, prisms, pyramids) and [`families`] (the symmetry study's shapes).
