@@ -204,8 +204,8 @@ impl Mesh {
     }
 
     /// The largest distance between two vertices (BOP's `diameter`), exactly: the farthest pair
-    /// of the convex hull's vertices (parry3d), every pair compared for hulls of up to
-    /// [`EXACT_PAIRS_MAX`] vertices. A larger hull (a dense scan of a round object) is searched
+    /// of the convex hull's vertices (parry3d), every pair compared for hulls of up to 20 000
+    /// vertices (`EXACT_PAIRS_MAX`). A larger hull (a dense scan of a round object) is searched
     /// among the vertices extreme along 2 × 4096 directions, each then moved to its farthest
     /// hull vertex until no pair grows: exact in practice, and never below
     /// cos(1.2°) ≈ 0.9998 of the diameter.
@@ -320,7 +320,7 @@ pub struct VolumeProperties {
 }
 
 /// The most hull vertices [`Mesh::diameter`] compares pairwise (≈ 2 · 10⁸ pairs at most).
-pub const EXACT_PAIRS_MAX: usize = 20_000;
+const EXACT_PAIRS_MAX: usize = 20_000;
 
 fn to_parry_points(points: &[Point3<f64>]) -> Vec<ParryVector> {
     points

@@ -136,7 +136,7 @@ impl GroupDistance {
     /// [`GroupDistance::rotation_term_from_functionals`].
     ///
     /// A finite group gives vec(S) per element (vec(S)·vec(Q) = tr(SᵀQ)); a continuous axis a
-    /// gives, per coset g, vec(a aᵀ G), vec(G) and vec([a]ₓ G) (G = g's matrix): the values
+    /// gives, per coset g, vec(a aᵀ G), vec(G) and vec(\[a\]ₓ G) (G = g's matrix): the values
     /// aᵀQ'a, tr Q' and a·w(Q') of Q' = Q Gᵀ. A spherical set gives none.
     pub fn rotation_functionals(&self) -> Vec<[f64; 9]> {
         if self.spherical {
@@ -226,7 +226,7 @@ impl GroupDistance {
 
 /// The closed form of min over φ of ‖Q − Rot(a, φ)‖_F² for a 3×3 matrix Q and a unit axis a.
 ///
-/// With Rot(a, φ) = a aᵀ + cos φ (I − a aᵀ) + sin φ [a]ₓ,
+/// With Rot(a, φ) = a aᵀ + cos φ (I − a aᵀ) + sin φ \[a\]ₓ,
 /// tr(Rot(a, φ)ᵀ Q) = aᵀQa + A cos φ + B sin φ with A = tr Q − aᵀQa and B = a · w,
 /// w = (Q₃₂ − Q₂₃, Q₁₃ − Q₃₁, Q₂₁ − Q₁₂); its maximum over φ is aᵀQa + √(A² + B²), so
 /// min ‖Q − Rot‖² = ‖Q‖_F² + 3 − 2 (aᵀQa + √(A² + B²)). For a rotation Q this equals

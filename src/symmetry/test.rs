@@ -46,7 +46,7 @@ pub struct SymmetryTest {
     /// Mean nearest-target distance of an unmoved probe point, units of the diameter.
     identity_mean: f64,
     /// Estimated surface noise (units of the diameter): the median scatter of the target
-    /// samples about local quadrics ([`super::local::quadric_noise`]).
+    /// samples about local quadrics (`local::quadric_noise`).
     pub surface_noise: f64,
 }
 
@@ -176,7 +176,7 @@ impl SymmetryTest {
     }
 
     /// Builds the test from `n_target` target and `n_probe` probe samples of the surface. A
-    /// point cloud is split instead ([`split_cloud`]): its points are the only samples of the
+    /// point cloud is split instead (`split_cloud`): its points are the only samples of the
     /// surface there are, and a probe drawn from the target itself would land on it exactly.
     pub fn new(
         mesh: &Mesh,

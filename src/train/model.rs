@@ -84,8 +84,8 @@ impl XyzNetConfig {
 /// Bilinear 2× upsampling of `[B, C, H, W]` to `[B, C, 2H, 2W]`, `align_corners = false`
 /// (the reference's `F.interpolate(…, mode="bilinear")` from the last stage to the output
 /// maps). Written with slices and sums because burn's wgpu backend has no bilinear
-/// interpolation backward; per axis, output 2i = ¾·x[i] + ¼·x[i−1] and 2i+1 = ¾·x[i] +
-/// ¼·x[i+1], the edge sample repeated (PyTorch clamps the source index the same way).
+/// interpolation backward; per axis, output 2i = ¾·x\[i\] + ¼·x\[i−1\] and 2i+1 = ¾·x\[i\] +
+/// ¼·x\[i+1\], the edge sample repeated (PyTorch clamps the source index the same way).
 pub fn upsample_bilinear_2x(x: Tensor<4>) -> Tensor<4> {
     let up_h = upsample_axis_2x(x, 2);
     upsample_axis_2x(up_h, 3)
