@@ -23,7 +23,7 @@ pub mod perturb;
 mod ply;
 pub mod shapes;
 
-pub use geometry::{CentroidKind, PrincipalAxes, SurfaceSamples};
+pub use geometry::{CentroidKind, PrincipalAxes, SurfaceSamples, VolumeProperties};
 
 use crate::error::MeshProblem;
 use crate::{Error, Result};
