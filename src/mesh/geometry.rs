@@ -218,7 +218,7 @@ impl Mesh {
         let hull = hull_vertices(&self.vertices);
         let points = hull.as_deref().unwrap_or(&self.vertices);
         if points.len() <= EXACT_PAIRS_MAX {
-            farthest_pair_exact(points)
+            farthest_pair_exact(points).0.sqrt()
         } else {
             farthest_pair_from_extremes(points)
         }
@@ -342,11 +342,12 @@ fn hull_vertices(points: &[Point3<f64>]) -> Option<Vec<Point3<f64>>> {
     (vertices.len() >= 2).then_some(vertices)
 }
 
-/// The largest distance between two of `points`, every pair compared (pairs that cannot beat
-/// the best so far, by their distances from the centre of the bounding box, are skipped).
-fn farthest_pair_exact(points: &[Point3<f64>]) -> f64 {
+/// The largest squared distance between two of `points` and one end of that pair, every pair
+/// compared (pairs that cannot beat the best so far, by their distances from the centre of the
+/// bounding box, are skipped). `None` for no points.
+fn farthest_pair_exact(points: &[Point3<f64>]) -> (f64, Option<Point3<f64>>) {
     let Some(first) = points.first() else {
-        return 0.0;
+        return (0.0, None);
     };
     let (lo, hi) = points
         .iter()
@@ -356,6 +357,7 @@ fn farthest_pair_exact(points: &[Point3<f64>]) -> f64 {
         points.iter().map(|p| ((p - centre).norm(), *p)).collect();
     by_radius.sort_by(|a, b| b.0.total_cmp(&a.0));
     let mut best_sq = 0.0f64;
+    let mut end = *first;
     for (i, (ri, pi)) in by_radius.iter().enumerate() {
         // |pᵢ − pⱼ| ≤ rᵢ + rⱼ: nothing left can beat the best once the largest sum cannot.
         if (ri + by_radius[0].0).powi(2) <= best_sq {
@@ -365,15 +367,19 @@ fn farthest_pair_exact(points: &[Point3<f64>]) -> f64 {
             if (ri + rj).powi(2) <= best_sq {
                 break;
             }
-            best_sq = best_sq.max((pi - pj).norm_squared());
+            let d_sq = (pi - pj).norm_squared();
+            if d_sq > best_sq {
+                best_sq = d_sq;
+                end = *pi;
+            }
         }
     }
-    best_sq.sqrt()
+    (best_sq, Some(end))
 }
 
 /// The farthest pair among the points extreme along 2 × 4096 directions (their covering radius
-/// is below 1.2°, hence the bound cos 1.2°), then grown: the pair's ends move to their farthest
-/// points while the pair gets longer.
+/// is below 1.2°, hence the bound cos 1.2°), then grown: from one end of the pair, the farthest
+/// of all points, and from there again, while the pair gets longer.
 fn farthest_pair_from_extremes(points: &[Point3<f64>]) -> f64 {
     use rayon::prelude::*;
     let key = |i: usize, d: &Vector3<f64>| points[i].coords.dot(d);
@@ -388,24 +394,14 @@ fn farthest_pair_from_extremes(points: &[Point3<f64>]) -> f64 {
     extreme.sort_unstable();
     extreme.dedup();
     let candidates: Vec<Point3<f64>> = extreme.iter().map(|&i| points[i]).collect();
-    let mut best_sq = farthest_pair_exact(&candidates).powi(2);
+    let (mut best_sq, Some(mut end)) = farthest_pair_exact(&candidates) else {
+        return 0.0;
+    };
     let farthest_from = |p: &Point3<f64>| {
         points
             .par_iter()
             .map(|q| ((q - p).norm_squared(), *q))
             .reduce(|| (0.0, *p), |a, b| if b.0 > a.0 { b } else { a })
-    };
-    // Start from the candidate whose farthest point is farthest: a double normal of the hull.
-    let Some(mut end) = candidates
-        .iter()
-        .max_by(|a, b| {
-            (*a - candidates[0])
-                .norm_squared()
-                .total_cmp(&(*b - candidates[0]).norm_squared())
-        })
-        .copied()
-    else {
-        return 0.0;
     };
     loop {
         let (d_sq, next) = farthest_from(&end);
