@@ -130,7 +130,7 @@ fn print_table(rows: &[StudyRow]) {
             .count();
         let mut metrics: BTreeMap<&str, usize> = BTreeMap::new();
         for r in rs {
-            *metrics.entry(r.default_metric.as_str()).or_default() += 1;
+            *metrics.entry(r.default_metric.name()).or_default() += 1;
         }
         let metrics: Vec<String> = metrics.iter().map(|(m, n)| format!("{m} {n}")).collect();
         println!(

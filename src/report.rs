@@ -224,7 +224,7 @@ impl Construction {
 
 impl std::fmt::Display for Construction {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
+        f.pad(self.name())
     }
 }
 
@@ -263,7 +263,7 @@ impl CertifiedMetric {
 
 impl std::fmt::Display for CertifiedMetric {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
+        f.pad(self.name())
     }
 }
 

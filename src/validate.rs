@@ -332,7 +332,7 @@ pub struct StudyRow {
     /// Incorrect minima (plus missed symmetries) of A(M)GPD on the paper-style GP.
     pub paper_wrong: usize,
     /// The certified default's metric ("AGPD", "MGPD" or "GSD").
-    pub default_metric: String,
+    pub default_metric: crate::report::CertifiedMetric,
     /// Incorrect minima (plus missed symmetries) of the certified default.
     pub default_wrong: usize,
     /// Whether the default's certificate is valid.
@@ -378,7 +378,7 @@ pub fn study_row(
         group_order: an.symmetry.group.len(),
         es6d_wrong: wrong(&es6d_report),
         paper_wrong,
-        default_metric: cert.metric.name().to_string(),
+        default_metric: cert.metric,
         default_wrong,
         default_valid: cert.valid,
     })
