@@ -73,12 +73,12 @@ test -s target/ci/assets.rrd || { echo "error: validate --rrd wrote no recording
 # exit 1 on any incorrect minimum).
 "$GPSYM" validate "$GPSYM_SHARED/data/tless/models" "$GPSYM_SHARED/data/ycbv/models"
 
-# The Python package (scripts/test_python.sh: a venv, the wheel, pytest with numpy and Ray; the
-# torch tests with GPSYM_TEST_TORCH=1, which installs PyPI's CUDA build, 2.8 GB: docs/build.md).
+# The Python package (scripts/test_python.sh: a venv, the wheel, pytest with numpy, Ray and torch;
+# torch is PyPI's CUDA build, 5.6 GB installed, left out with GPSYM_TEST_TORCH=0: docs/build.md).
 # Its wheel is built in the dev profile of the shared target dir (deps at opt-level 3, as the
 # test build), still under clippy-driver: that lints the Python crate and the library without
 # features. The README's `pip install ./python` builds the release wheel.
-step "Python package: wheel, pytest (numpy, Ray with 2 workers)"
+step "Python package: wheel, pytest (numpy, torch, Ray with 2 workers)"
 # A hard limit, so that a hung interpreter fails this step with its log instead of running into
 # CI's limit of 90 min (the step takes 2-8 min; docs/build.md): at most 30 min, and never past
 # 80 min since the start. The log goes to a file, not through a pipe, which a leftover daemon

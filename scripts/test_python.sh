@@ -5,8 +5,9 @@
 # then python/tests. The comparisons with the CLI use $GPSYM_BIN, else target/{release,debug}/gpsym,
 # built here (dev profile) when absent. The real-data tests read ../shared (or $GPSYM_SHARED).
 #
-# torch is not installed by default: PyPI's Linux wheel pulls the CUDA libraries (several GB).
-# GPSYM_TEST_TORCH=1 installs it and makes the torch tests required (else they are skipped).
+# torch is installed and its tests are required: PyPI's Linux wheel pulls the CUDA libraries
+# (≈ 5.6 GB in the virtualenv, ≈ 80 s to install here); GPSYM_TEST_TORCH=0 leaves it out, and
+# the torch tests are then skipped.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 VENV="${1:-${CARGO_TARGET_DIR:-target}/pyvenv}"
@@ -19,8 +20,10 @@ echo "installing pytest, numpy, ray into $VENV ($("$VENV/bin/python" --version))
 "${PIP[@]}" install pytest numpy "ray>=2.9"
 echo "pytest, numpy, ray: $(( $(date +%s) - t0 )) s" >&2
 REQUIRE="ray"
-if [ "${GPSYM_TEST_TORCH:-0}" = 1 ]; then
+if [ "${GPSYM_TEST_TORCH:-1}" = 1 ]; then
+    t0=$(date +%s)
     "${PIP[@]}" install torch
+    echo "torch: $(( $(date +%s) - t0 )) s" >&2
     REQUIRE="ray,torch"
 fi
 t0=$(date +%s)
