@@ -22,7 +22,7 @@ echo "pytest, numpy, ray: $(( $(date +%s) - t0 )) s" >&2
 REQUIRE="ray"
 if [ "${GPSYM_TEST_TORCH:-1}" = 1 ]; then
     t0=$(date +%s)
-    "${PIP[@]}" install torch
+    "${PIP[@]}" install --no-cache-dir torch  # no 2.8 GB copy of the wheels in pip's cache
     echo "torch: $(( $(date +%s) - t0 )) s" >&2
     REQUIRE="ray,torch"
 fi
