@@ -35,6 +35,18 @@ impl Mesh {
     /// Point clouds return their points (subsampled without replacement when larger than `n`),
     /// so tessellation density never fakes or breaks a symmetry.
     pub fn sample_surface(&self, n: usize, seed: u64) -> SurfaceSamples {
+        self.sample_surface_weighted(n, seed, None)
+    }
+
+    /// [`Self::sample_surface`] with the faces drawn in proportion to `face_weights` (one
+    /// non-negative weight per face; `None`, or a slice of another length, or weights that sum
+    /// to zero: the faces' own areas). The samples still lie on the faces as they are.
+    pub fn sample_surface_weighted(
+        &self,
+        n: usize,
+        seed: u64,
+        face_weights: Option<&[f64]>,
+    ) -> SurfaceSamples {
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
         if self.is_point_cloud() {
             let mut pts = self.vertices.clone();
@@ -51,11 +63,19 @@ impl Mesh {
                 normals: Vec::new(),
             };
         }
+        let weights = face_weights
+            .filter(|w| w.len() == self.faces.len() && w.iter().all(|x| x.is_finite() && *x >= 0.0))
+            .filter(|w| w.iter().sum::<f64>() > 0.0);
         let mut cumulative = Vec::with_capacity(self.faces.len());
         let mut total = 0.0;
-        for f in &self.faces {
-            let [a, b, c] = self.triangle(f);
-            total += 0.5 * (b - a).cross(&(c - a)).norm();
+        for (i, f) in self.faces.iter().enumerate() {
+            total += match weights {
+                Some(w) => w[i],
+                None => {
+                    let [a, b, c] = self.triangle(f);
+                    0.5 * (b - a).cross(&(c - a)).norm()
+                }
+            };
             cumulative.push(total);
         }
         let mut points = Vec::with_capacity(n);
@@ -78,6 +98,74 @@ impl Mesh {
             );
         }
         SurfaceSamples { points, normals }
+    }
+
+    /// The face areas of a copy of the mesh smoothed by `iterations` passes of Taubin's λ|μ
+    /// filter (λ = 0.5, μ = −0.53, the umbrella operator over the faces' edges; Taubin 1995):
+    /// the areas the surface had before vertex noise crumpled it. The vertices move in every
+    /// direction, since noise folds small faces within the surface too (moving along the
+    /// normals only kept T-LESS obj 24's tabs crumpled at 0.3 mm); the price is some drift
+    /// of large faces with few neighbours, such as a rectangle's boundary. Noise of σ on faces of size
+    /// L inflates their area by about (σ/L)², so on a noisy mesh its finely tessellated parts
+    /// (fillets, small features) take a multiple of their true share of area-weighted samples;
+    /// these areas give them back their share. The mesh itself is not changed. Empty for a point
+    /// cloud.
+    pub fn smoothed_face_areas(&self, iterations: usize) -> Vec<f64> {
+        if self.is_point_cloud() {
+            return Vec::new();
+        }
+        let n = self.vertices.len();
+        // Each undirected edge once, as a vertex's neighbour list (CSR).
+        let mut edges: Vec<(u32, u32)> = Vec::with_capacity(3 * self.faces.len());
+        for f in &self.faces {
+            for (a, b) in [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])] {
+                if a != b {
+                    edges.push((a.min(b), a.max(b)));
+                }
+            }
+        }
+        edges.sort_unstable();
+        edges.dedup();
+        let mut start = vec![0usize; n + 1];
+        for &(a, b) in &edges {
+            start[a as usize + 1] += 1;
+            start[b as usize + 1] += 1;
+        }
+        for i in 0..n {
+            start[i + 1] += start[i];
+        }
+        let mut fill = start.clone();
+        let mut nbr = vec![0u32; 2 * edges.len()];
+        for &(a, b) in &edges {
+            nbr[fill[a as usize]] = b;
+            fill[a as usize] += 1;
+            nbr[fill[b as usize]] = a;
+            fill[b as usize] += 1;
+        }
+        let mut pos: Vec<Vector3<f64>> = self.vertices.iter().map(|p| p.coords).collect();
+        let mut next = pos.clone();
+        for _ in 0..iterations {
+            for factor in [0.5, -0.53] {
+                for (i, out) in next.iter_mut().enumerate() {
+                    let ns = &nbr[start[i]..start[i + 1]];
+                    *out = if ns.is_empty() {
+                        pos[i]
+                    } else {
+                        let mean = ns.iter().map(|&j| pos[j as usize]).sum::<Vector3<f64>>()
+                            / ns.len() as f64;
+                        pos[i] + factor * (mean - pos[i])
+                    };
+                }
+                std::mem::swap(&mut pos, &mut next);
+            }
+        }
+        self.faces
+            .iter()
+            .map(|f| {
+                let [a, b, c] = f.map(|i| pos[i as usize]);
+                0.5 * (b - a).cross(&(c - a)).norm()
+            })
+            .collect()
     }
 
     /// True when the surface is closed: every edge shared by exactly two consistently oriented
@@ -428,6 +516,59 @@ mod tests {
             .map(|i| [3 * i, 3 * i + 1, 3 * i + 2])
             .collect();
         Mesh::from_parts("soup", vertices, faces)
+    }
+
+    /// A unit square in z = 0 of two grids of triangles: its left half `coarse` × `coarse`
+    /// cells wide, its right half `fine` × `fine`.
+    fn half_fine_square(coarse: usize, fine: usize) -> Mesh {
+        let mut vertices = Vec::new();
+        let mut faces = Vec::new();
+        for (x0, n) in [(0.0, coarse), (0.5, fine)] {
+            let base = vertices.len() as u32;
+            for j in 0..=n {
+                for i in 0..=n {
+                    let (x, y) = (x0 + 0.5 * i as f64 / n as f64, j as f64 / n as f64);
+                    vertices.push(Point3::new(x, y, 0.0));
+                }
+            }
+            let at = |i: usize, j: usize| base + (j * (n + 1) + i) as u32;
+            for j in 0..n {
+                for i in 0..n {
+                    faces.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+                    faces.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+                }
+            }
+        }
+        Mesh::from_parts("half fine square", vertices, faces)
+    }
+
+    /// Vertex noise crumpled the finely tessellated half of a surface into a multiple of its
+    /// area, and area-weighted samples crowded there (T-LESS obj 24 at 0.5 mm: the surface
+    /// 1.9× its area); the smoothed copy's areas give each half its true share.
+    #[test]
+    fn vertex_noise_does_not_crowd_samples_into_fine_faces() {
+        let square = half_fine_square(6, 60);
+        let fine_share = |s: &SurfaceSamples| {
+            s.points.iter().filter(|p| p.x > 0.5).count() as f64 / s.points.len() as f64
+        };
+        // Half the fine spacing (1/120) of noise.
+        let noisy = crate::mesh::perturb::with_vertex_noise(&square, 0.004, 3).expect("noise");
+        let raw = noisy.sample_surface(20_000, 1);
+        assert!(fine_share(&raw) > 0.55, "raw share {}", fine_share(&raw));
+        let weighted =
+            noisy.sample_surface_weighted(20_000, 1, Some(&noisy.smoothed_face_areas(5)));
+        assert!(
+            (fine_share(&weighted) - 0.5).abs() < 0.05,
+            "smoothed share {}",
+            fine_share(&weighted)
+        );
+        // The clean square keeps its halves' shares.
+        let clean = square.sample_surface_weighted(20_000, 1, Some(&square.smoothed_face_areas(5)));
+        assert!(
+            (fine_share(&clean) - 0.5).abs() < 0.05,
+            "clean share {}",
+            fine_share(&clean)
+        );
     }
 
     /// Closedness counted edges by vertex index, so a closed mesh with seams was open and got

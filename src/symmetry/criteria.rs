@@ -126,6 +126,19 @@ impl SymmetryCriteria {
     /// the floor, but no more than `continuous_max_median_excess` above it (a coarse cloud's
     /// large floor would otherwise forgive a systematic mismatch), and never below
     /// `min_median` or half the tolerance floor.
+    /// The median bound of [`Self::passes`]: `max_median_over_floor` × the noise floor (at
+    /// least `min_median`), combined in quadrature with the tolerance floor. At a true symmetry
+    /// of a noisy surface a moved point meets the surface as displaced by the noise of both
+    /// copies, independent of the sampling distance the floor measures (T-LESS obj 26 with
+    /// vertex noise of 0.5 mm, 0.46 % d: median 0.0048 d at its 2-fold turn, floor 0.0017, 4 ×
+    /// the noise 0.0062).
+    pub fn median_limit(&self, floor: f64, abs_floor: f64) -> f64 {
+        (self.max_median_over_floor * floor)
+            .max(self.min_median)
+            .hypot(abs_floor)
+    }
+
+    /// The median bound of [`Self::passes_continuous`].
     pub fn continuous_median_limit(&self, floor: f64, abs_floor: f64) -> f64 {
         (self.continuous_max_median_over_floor * floor)
             .min(floor + self.continuous_max_median_excess)
@@ -178,9 +191,7 @@ impl FailureWatch {
         } else {
             let lo = abs_floor.max(0.01);
             (
-                (c.max_median_over_floor * floor)
-                    .max(c.min_median)
-                    .max(0.5 * abs_floor),
+                c.median_limit(floor, abs_floor),
                 lo,
                 0.04f64.max(lo),
                 c.min_within_4pct,

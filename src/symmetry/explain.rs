@@ -80,13 +80,7 @@ impl SymmetryCriteria {
         let inner = s.within(lo);
         let outer = s.within(hi);
         [
-            CriterionCheck::at_most(
-                "median",
-                s.median,
-                (self.max_median_over_floor * floor)
-                    .max(self.min_median)
-                    .max(0.5 * abs_floor),
-            ),
+            CriterionCheck::at_most("median", s.median, self.median_limit(floor, abs_floor)),
             CriterionCheck::at_most("moderate_share", outer - inner, self.max_moderate_share),
             CriterionCheck::at_most("beyond_4pct_share", 1.0 - outer, 1.0 - self.min_within_4pct),
             CriterionCheck::at_most("far_share", 1.0 - s.within(self.far), self.max_far_share),

@@ -197,21 +197,28 @@ impl SymmetryTest {
                 Vec::new(),
             )
         } else {
-            let target = mesh.sample_surface(n_target, seed);
-            let probe_src = mesh.sample_surface(n_probe, seed ^ 0x9e37_79b9_7f4a_7c15);
-            (
-                target.points.iter().map(|p| to_local(p).into()).collect(),
-                probe_src.points.iter().map(to_local).collect(),
-                probe_src.normals.iter().map(|n| n.cast::<f32>()).collect(),
-            )
+            let sample = |weights: Option<&[f64]>| -> Samples {
+                let target = mesh.sample_surface_weighted(n_target, seed, weights);
+                let probe_src =
+                    mesh.sample_surface_weighted(n_probe, seed ^ 0x9e37_79b9_7f4a_7c15, weights);
+                (
+                    target.points.iter().map(|p| to_local(p).into()).collect(),
+                    probe_src.points.iter().map(to_local).collect(),
+                    probe_src.normals.iter().map(|n| n.cast::<f32>()).collect(),
+                )
+            };
+            let (t, p, n) = sample(None);
+            let tree = target_tree(&t);
+            // Vertex noise crumples small faces into a multiple of their area, and their
+            // share of the samples grows with it (T-LESS obj 24 at 0.5 mm: the surface 1.9× its
+            // area); a noisy mesh is sampled by the areas of its smoothed copy instead.
+            if local::quadric_noise(&tree, &t, &p, FINE_RADIUS) > RESAMPLE_NOISE {
+                sample(Some(&mesh.smoothed_face_areas(SMOOTHING_PASSES)))
+            } else {
+                (t, p, n)
+            }
         };
-        let tree = KdTree::new(
-            target_pts
-                .iter()
-                .enumerate()
-                .map(|(i, p)| (i as u32, *p))
-                .collect(),
-        );
+        let tree = target_tree(&target_pts);
         let grid = NearGrid::new(&target_pts, GRID_CELL);
         let pca_normals = PCA_RADII.map(|r| local::pca_normals(&tree, &target_pts, &probe, r));
         let face_roughness_deg = median_angle_deg(&probe_normals, &pca_normals[0]);
@@ -400,6 +407,25 @@ impl SymmetryTest {
         stats_of(&mut d)
     }
 }
+
+/// The k-d tree over the target samples (ids are their indices).
+fn target_tree(target: &[[f32; 3]]) -> KdTree<3> {
+    KdTree::new(
+        target
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (i as u32, *p))
+            .collect(),
+    )
+}
+
+/// Above this surface noise (units of d) a mesh is sampled by its smoothed face areas
+/// ([`Mesh::smoothed_face_areas`]): clean T-LESS meshes carry 0.00005–0.0001, decimated ones up
+/// to 0.0003, vertex noise of 0.3 mm 0.0007–0.0017.
+pub const RESAMPLE_NOISE: f64 = 0.0005;
+
+/// Taubin passes of the smoothed copy whose face areas weight a noisy mesh's samples.
+const SMOOTHING_PASSES: usize = 5;
 
 /// Radius (units of d) of the surface-noise quadrics, and the smallest of [`PCA_RADII`]: small
 /// enough for T-LESS's features, large enough to hold a few dozen target samples.
