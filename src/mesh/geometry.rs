@@ -102,14 +102,14 @@ impl Mesh {
 
     /// The face areas of a copy of the mesh smoothed by `iterations` passes of Taubin's λ|μ
     /// filter (λ = 0.5, μ = −0.53, the umbrella operator over the faces' edges; Taubin 1995):
-    /// the areas the surface had before vertex noise crumpled it. The vertices move in every
-    /// direction, since noise folds small faces within the surface too (moving along the
-    /// normals only kept T-LESS obj 24's tabs crumpled at 0.3 mm); the price is some drift
-    /// of large faces with few neighbours, such as a rectangle's boundary. Noise of σ on faces of size
+    /// the areas the surface had before vertex noise crumpled it. Noise of σ on faces of size
     /// L inflates their area by about (σ/L)², so on a noisy mesh its finely tessellated parts
     /// (fillets, small features) take a multiple of their true share of area-weighted samples;
-    /// these areas give them back their share. The mesh itself is not changed. Empty for a point
-    /// cloud.
+    /// these areas give them back their share. The vertices move in every direction, since
+    /// noise folds small faces within the surface too (moving along the normals only kept
+    /// T-LESS obj 24's tabs crumpled at 0.3 mm); the price is some drift of large faces with few
+    /// neighbours, such as a rectangle's boundary. The mesh itself is not changed. Empty for a
+    /// point cloud.
     pub fn smoothed_face_areas(&self, iterations: usize) -> Vec<f64> {
         if self.is_point_cloud() {
             return Vec::new();

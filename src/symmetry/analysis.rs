@@ -43,7 +43,8 @@ pub struct AnalysisOptions {
     /// The symmetry decision.
     pub criteria: SymmetryCriteria,
     /// Relative tolerance floor (units of d): the moderate band of [`SymmetryCriteria::passes`]
-    /// starts no lower than this, and the median may reach half of it.
+    /// starts no lower than this, and it widens the median bound
+    /// ([`SymmetryCriteria::median_limit`]).
     pub rel_floor: f64,
     /// The tolerance floor is at least this many times the estimated surface noise
     /// ([`SymmetryTest::surface_noise`]): scanned and noisy meshes are not held to a tolerance
@@ -173,9 +174,9 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
         opts.seed,
     );
     // A coarse cloud's probe meets its target no closer than the cloud's spacing. Below 1 % d
-    // (every mesh's 100 000 samples) it would change nothing — the band starts at 1 % anyway,
-    // and twice the noise floor (≈ the p95 spacing) exceeds half of it —, so it is left out and
-    // the reported floor stays exactly scale-free.
+    // (every mesh's 100 000 samples) it is left out: the band starts at 1 % anyway, twice the
+    // noise floor (≈ the p95 spacing) already bounds the median, and the reported floor stays
+    // exactly scale-free.
     let spacing = Some(test.spacing_floor)
         .filter(|&s| s > 0.01)
         .unwrap_or(0.0);

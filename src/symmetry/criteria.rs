@@ -72,8 +72,9 @@ impl Default for SymmetryCriteria {
 impl SymmetryCriteria {
     /// True when `s` (with noise floor `floor`) is a symmetry. `abs_floor` is the absolute
     /// tolerance floor in units of the diameter: the moderate band starts at max(1 % d, floor)
-    /// and the median may always reach half of it, so finely scanned small objects are not
-    /// held to a tolerance below what their surface carries.
+    /// and the median bound combines it in quadrature with twice the noise floor
+    /// ([`Self::median_limit`]), so noisy or finely scanned objects are not held to a
+    /// tolerance below what their surface carries.
     pub fn passes(&self, s: &TestStats, floor: f64, abs_floor: f64) -> bool {
         self.checks(s, floor, abs_floor)
             .iter()
@@ -122,10 +123,6 @@ impl SymmetryCriteria {
         }
     }
 
-    /// The median bound of [`Self::passes_continuous`]: `continuous_max_median_over_floor` ×
-    /// the floor, but no more than `continuous_max_median_excess` above it (a coarse cloud's
-    /// large floor would otherwise forgive a systematic mismatch), and never below
-    /// `min_median` or half the tolerance floor.
     /// The median bound of [`Self::passes`]: `max_median_over_floor` × the noise floor (at
     /// least `min_median`), combined in quadrature with the tolerance floor. At a true symmetry
     /// of a noisy surface a moved point meets the surface as displaced by the noise of both
@@ -138,7 +135,10 @@ impl SymmetryCriteria {
             .hypot(abs_floor)
     }
 
-    /// The median bound of [`Self::passes_continuous`].
+    /// The median bound of [`Self::passes_continuous`]: `continuous_max_median_over_floor` ×
+    /// the floor, but no more than `continuous_max_median_excess` above it (a coarse cloud's
+    /// large floor would otherwise forgive a systematic mismatch), and never below
+    /// `min_median` or half the tolerance floor.
     pub fn continuous_median_limit(&self, floor: f64, abs_floor: f64) -> f64 {
         (self.continuous_max_median_over_floor * floor)
             .min(floor + self.continuous_max_median_excess)
