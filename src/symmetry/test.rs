@@ -211,9 +211,24 @@ impl SymmetryTest {
             let tree = target_tree(&t);
             // Vertex noise crumples small faces into a multiple of their area, and their
             // share of the samples grows with it (T-LESS obj 24 at 0.5 mm: the surface 1.9× its
-            // area); a noisy mesh is sampled by the areas of its smoothed copy instead.
-            if local::quadric_noise(&tree, &t, &p, FINE_RADIUS) > RESAMPLE_NOISE {
-                sample(Some(&mesh.smoothed_face_areas(SMOOTHING_PASSES)))
+            // area); a noisy mesh is sampled by the areas of its smoothed copy instead, blended
+            // in over a band of noise levels so that no noise level switches it abruptly.
+            let noise = local::quadric_noise(&tree, &t, &p, FINE_RADIUS);
+            let blend = ((noise - RESAMPLE_NOISE[0]) / (RESAMPLE_NOISE[1] - RESAMPLE_NOISE[0]))
+                .clamp(0.0, 1.0);
+            if blend > 0.0 {
+                let smoothed = mesh.smoothed_face_areas(SMOOTHING_PASSES);
+                let weights: Vec<f64> = mesh
+                    .faces()
+                    .iter()
+                    .zip(&smoothed)
+                    .map(|(f, &s)| {
+                        let [a, b, c] = mesh.triangle(f);
+                        let area = 0.5 * (b - a).cross(&(c - a)).norm();
+                        (1.0 - blend) * area + blend * s
+                    })
+                    .collect();
+                sample(Some(&weights))
             } else {
                 (t, p, n)
             }
@@ -419,10 +434,11 @@ fn target_tree(target: &[[f32; 3]]) -> KdTree<3> {
     )
 }
 
-/// Above this surface noise (units of d) a mesh is sampled by its smoothed face areas
-/// ([`Mesh::smoothed_face_areas`]): clean T-LESS meshes carry 0.00005–0.0001, decimated ones up
-/// to 0.0003, vertex noise of 0.3 mm 0.0007–0.0017.
-pub const RESAMPLE_NOISE: f64 = 0.0005;
+/// Surface noise (units of d) over which a mesh's sampling weights go from its face areas to
+/// the areas of its smoothed copy ([`Mesh::smoothed_face_areas`]), linearly: clean T-LESS meshes
+/// carry 0.00005–0.0001 (obj 1, 9 and 10, with fine ribs, 0.0007–0.003), decimated ones up to
+/// 0.0003, vertex noise of 0.3 mm 0.0007–0.0017.
+pub const RESAMPLE_NOISE: [f64; 2] = [0.00035, 0.0007];
 
 /// Taubin passes of the smoothed copy whose face areas weight a noisy mesh's samples.
 const SMOOTHING_PASSES: usize = 5;
