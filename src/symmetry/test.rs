@@ -189,13 +189,13 @@ impl SymmetryTest {
         let scale = 1.0 / diameter;
         let to_local = |p: &Point3<f64>| ((p - center) * scale).cast::<f32>();
         type Samples = (Vec<[f32; 3]>, Vec<Vector3<f32>>, Vec<Vector3<f32>>);
-        let (target_pts, probe, probe_normals): Samples = if mesh.is_point_cloud() {
+        let ((target_pts, probe, probe_normals), tree): (Samples, KdTree<3>) = if mesh
+            .is_point_cloud()
+        {
             let (t, p) = split_cloud(mesh, n_target, n_probe, seed);
-            (
-                t.iter().map(|p| to_local(p).into()).collect(),
-                p.iter().map(to_local).collect(),
-                Vec::new(),
-            )
+            let t: Vec<[f32; 3]> = t.iter().map(|p| to_local(p).into()).collect();
+            let tree = target_tree(&t);
+            ((t, p.iter().map(to_local).collect(), Vec::new()), tree)
         } else {
             let sample = |weights: Option<&[f64]>| -> Samples {
                 let target = mesh.sample_surface_weighted(n_target, seed, weights);
@@ -228,12 +228,13 @@ impl SymmetryTest {
                         (1.0 - blend) * area + blend * s
                     })
                     .collect();
-                sample(Some(&weights))
+                let resampled = sample(Some(&weights));
+                let tree = target_tree(&resampled.0);
+                (resampled, tree)
             } else {
-                (t, p, n)
+                ((t, p, n), tree)
             }
         };
-        let tree = target_tree(&target_pts);
         let grid = NearGrid::new(&target_pts, GRID_CELL);
         let pca_normals = PCA_RADII.map(|r| local::pca_normals(&tree, &target_pts, &probe, r));
         let face_roughness_deg = median_angle_deg(&probe_normals, &pca_normals[0]);
@@ -436,8 +437,8 @@ fn target_tree(target: &[[f32; 3]]) -> KdTree<3> {
 
 /// Surface noise (units of d) over which a mesh's sampling weights go from its face areas to
 /// the areas of its smoothed copy ([`Mesh::smoothed_face_areas`]), linearly: clean T-LESS meshes
-/// carry 0.00005–0.0001 (obj 1, 9 and 10, with fine ribs, 0.0007–0.003), decimated ones up to
-/// 0.0003, vertex noise of 0.3 mm 0.0007–0.0017.
+/// carry a median of 0.00005 (obj 2, 3, 7, 8 0.0002–0.0005; obj 1, 9 and 10, with fine ribs,
+/// 0.0007–0.003), decimated ones up to 0.0003, vertex noise of 0.3 mm 0.0007–0.0017.
 pub const RESAMPLE_NOISE: [f64; 2] = [0.00035, 0.0007];
 
 /// Taubin passes of the smoothed copy whose face areas weight a noisy mesh's samples.
