@@ -189,13 +189,20 @@ impl SymmetryTest {
         let scale = 1.0 / diameter;
         let to_local = |p: &Point3<f64>| ((p - center) * scale).cast::<f32>();
         type Samples = (Vec<[f32; 3]>, Vec<Vector3<f32>>, Vec<Vector3<f32>>);
-        let ((target_pts, probe, probe_normals), tree): (Samples, KdTree<3>) = if mesh
-            .is_point_cloud()
-        {
+        // The samples, their tree, and their surface noise where it is already known.
+        let ((target_pts, probe, probe_normals), tree, known_noise): (
+            Samples,
+            KdTree<3>,
+            Option<f64>,
+        ) = if mesh.is_point_cloud() {
             let (t, p) = split_cloud(mesh, n_target, n_probe, seed);
             let t: Vec<[f32; 3]> = t.iter().map(|p| to_local(p).into()).collect();
             let tree = target_tree(&t);
-            ((t, p.iter().map(to_local).collect(), Vec::new()), tree)
+            (
+                (t, p.iter().map(to_local).collect(), Vec::new()),
+                tree,
+                None,
+            )
         } else {
             let sample = |weights: Option<&[f64]>| -> Samples {
                 let target = mesh.sample_surface_weighted(n_target, seed, weights);
@@ -230,15 +237,16 @@ impl SymmetryTest {
                     .collect();
                 let resampled = sample(Some(&weights));
                 let tree = target_tree(&resampled.0);
-                (resampled, tree)
+                (resampled, tree, None)
             } else {
-                ((t, p, n), tree)
+                ((t, p, n), tree, Some(noise))
             }
         };
         let grid = NearGrid::new(&target_pts, GRID_CELL);
         let pca_normals = PCA_RADII.map(|r| local::pca_normals(&tree, &target_pts, &probe, r));
         let face_roughness_deg = median_angle_deg(&probe_normals, &pca_normals[0]);
-        let surface_noise = local::quadric_noise(&tree, &target_pts, &probe, FINE_RADIUS);
+        let surface_noise = known_noise
+            .unwrap_or_else(|| local::quadric_noise(&tree, &target_pts, &probe, FINE_RADIUS));
         let mut test = SymmetryTest {
             center,
             diameter,
