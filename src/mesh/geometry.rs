@@ -63,19 +63,21 @@ impl Mesh {
                 normals: Vec::new(),
             };
         }
-        let weights = face_weights
+        let areas;
+        let weights = match face_weights
             .filter(|w| w.len() == self.faces.len() && w.iter().all(|x| x.is_finite() && *x >= 0.0))
-            .filter(|w| w.iter().sum::<f64>() > 0.0);
+            .filter(|w| w.iter().sum::<f64>() > 0.0)
+        {
+            Some(w) => w,
+            None => {
+                areas = self.face_areas();
+                &areas
+            }
+        };
         let mut cumulative = Vec::with_capacity(self.faces.len());
         let mut total = 0.0;
-        for (i, f) in self.faces.iter().enumerate() {
-            total += match weights {
-                Some(w) => w[i],
-                None => {
-                    let [a, b, c] = self.triangle(f);
-                    0.5 * (b - a).cross(&(c - a)).norm()
-                }
-            };
+        for w in weights {
+            total += w;
             cumulative.push(total);
         }
         let mut points = Vec::with_capacity(n);
@@ -98,6 +100,17 @@ impl Mesh {
             );
         }
         SurfaceSamples { points, normals }
+    }
+
+    /// The area of each face, in face order (empty for a point cloud).
+    pub fn face_areas(&self) -> Vec<f64> {
+        self.faces
+            .iter()
+            .map(|f| {
+                let [a, b, c] = self.triangle(f);
+                triangle_area(&a.coords, &b.coords, &c.coords)
+            })
+            .collect()
     }
 
     /// The face areas of a copy of the mesh smoothed by `iterations` passes of Taubin's λ|μ
@@ -163,7 +176,7 @@ impl Mesh {
             .iter()
             .map(|f| {
                 let [a, b, c] = f.map(|i| pos[i as usize]);
-                0.5 * (b - a).cross(&(c - a)).norm()
+                triangle_area(&a, &b, &c)
             })
             .collect()
     }
@@ -267,7 +280,7 @@ impl Mesh {
         let mut moment = Vector3::zeros();
         for f in &self.faces {
             let [a, b, c] = self.triangle(f);
-            let w = 0.5 * (b - a).cross(&(c - a)).norm();
+            let w = triangle_area(&a.coords, &b.coords, &c.coords);
             area += w;
             moment += w * (a.coords + b.coords + c.coords - 3.0 * o) / 3.0;
         }
@@ -328,7 +341,7 @@ impl Mesh {
         } else {
             for f in &self.faces {
                 let [a, b, c] = self.triangle(f).map(|v| v - center);
-                let area = 0.5 * (b - a).cross(&(c - a)).norm();
+                let area = triangle_area(&a, &b, &c);
                 let s = a + b + c;
                 moment +=
                     (a * a.transpose() + b * b.transpose() + c * c.transpose() + s * s.transpose())
@@ -405,6 +418,11 @@ pub struct VolumeProperties {
     pub principal_inertia: [f64; 3],
     /// The principal axes matching `principal_inertia`.
     pub principal_axes: [Unit<Vector3<f64>>; 3],
+}
+
+/// The area of the triangle with corners `a`, `b`, `c`.
+pub(crate) fn triangle_area(a: &Vector3<f64>, b: &Vector3<f64>, c: &Vector3<f64>) -> f64 {
+    0.5 * (b - a).cross(&(c - a)).norm()
 }
 
 /// The most hull vertices [`Mesh::diameter`] compares pairwise (≈ 2 · 10⁸ pairs at most).
@@ -531,13 +549,7 @@ mod tests {
                     vertices.push(Point3::new(x, y, 0.0));
                 }
             }
-            let at = |i: usize, j: usize| base + (j * (n + 1) + i) as u32;
-            for j in 0..n {
-                for i in 0..n {
-                    faces.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
-                    faces.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
-                }
-            }
+            faces.extend(shapes::grid_faces(base, n));
         }
         Mesh::from_parts("half fine square", vertices, faces)
     }

@@ -248,13 +248,7 @@ impl Mesh {
 
     /// Total surface area (0 for point clouds).
     pub fn surface_area(&self) -> f64 {
-        self.faces
-            .iter()
-            .map(|f| {
-                let [a, b, c] = self.triangle(f);
-                0.5 * (b - a).cross(&(c - a)).norm()
-            })
-            .sum()
+        self.face_areas().iter().sum()
     }
 
     /// The mesh with every vertex mapped by `iso` (normals rotated), validated: an isometry

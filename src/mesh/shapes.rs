@@ -81,16 +81,25 @@ pub fn cuboid(a: f64, b: f64, c: f64, div: usize) -> Mesh {
                     v.push(Point3::from(p));
                 }
             }
-            let idx = |u: usize, w: usize| start + (u * (div + 1) + w) as u32;
-            for u in 0..div {
-                for w in 0..div {
-                    f.push([idx(u, w), idx(u + 1, w), idx(u + 1, w + 1)]);
-                    f.push([idx(u, w), idx(u + 1, w + 1), idx(u, w + 1)]);
-                }
-            }
+            f.extend(grid_faces(start, div));
         }
     }
     Mesh::from_parts("cuboid", v, f)
+}
+
+/// The two triangles of each cell of a `div` × `div` grid of vertices numbered row by row from
+/// `start` (vertex (u, w) is `start + u·(div + 1) + w`), each cell split along its (u, w)–(u + 1,
+/// w + 1) diagonal.
+pub(crate) fn grid_faces(start: u32, div: usize) -> impl Iterator<Item = [u32; 3]> {
+    let idx = move |u: usize, w: usize| start + (u * (div + 1) + w) as u32;
+    (0..div).flat_map(move |u| {
+        (0..div).flat_map(move |w| {
+            [
+                [idx(u, w), idx(u + 1, w), idx(u + 1, w + 1)],
+                [idx(u, w), idx(u + 1, w + 1), idx(u, w + 1)],
+            ]
+        })
+    })
 }
 
 /// An icosphere of radius `radius` with `subdivisions` levels (level 4: 2562 vertices).

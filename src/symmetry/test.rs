@@ -226,14 +226,10 @@ impl SymmetryTest {
             if blend > 0.0 {
                 let smoothed = mesh.smoothed_face_areas(SMOOTHING_PASSES);
                 let weights: Vec<f64> = mesh
-                    .faces()
+                    .face_areas()
                     .iter()
                     .zip(&smoothed)
-                    .map(|(f, &s)| {
-                        let [a, b, c] = mesh.triangle(f);
-                        let area = 0.5 * (b - a).cross(&(c - a)).norm();
-                        (1.0 - blend) * area + blend * s
-                    })
+                    .map(|(&area, &s)| (1.0 - blend) * area + blend * s)
                     .collect();
                 let resampled = sample(Some(&weights));
                 let tree = target_tree(&resampled.0);
