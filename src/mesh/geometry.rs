@@ -186,7 +186,9 @@ impl Mesh {
     /// after merging vertices at identical positions (a textured mesh duplicates them along its
     /// UV seams) and dropping the triangles that degenerate. Merging comes second because it can
     /// also pinch a closed surface: YCB-V's tomato soup can has two vertices at one position,
-    /// and merged, four faces share an edge.
+    /// and merged, four faces share an edge. A pinched surface (a simplified mesh whose
+    /// clusters meet at an edge or a vertex) is closed too when every edge is crossed as often
+    /// in each direction: it still bounds a solid, and its volume centroid is exact.
     pub fn is_closed(&self) -> bool {
         self.closed_surface().is_some()
     }
@@ -207,13 +209,23 @@ impl Mesh {
                 .is_some_and(|t| t.half_edges.iter().all(|h| h.twin != u32::MAX));
             closed.then_some(mesh)
         };
-        closed(TriMeshFlags::HALF_EDGE_TOPOLOGY).or_else(|| {
-            closed(
-                TriMeshFlags::HALF_EDGE_TOPOLOGY
-                    | TriMeshFlags::MERGE_DUPLICATE_VERTICES
-                    | TriMeshFlags::DELETE_DEGENERATE_TRIANGLES,
-            )
-        })
+        let merged =
+            TriMeshFlags::MERGE_DUPLICATE_VERTICES | TriMeshFlags::DELETE_DEGENERATE_TRIANGLES;
+        closed(TriMeshFlags::HALF_EDGE_TOPOLOGY)
+            .or_else(|| closed(TriMeshFlags::HALF_EDGE_TOPOLOGY | merged))
+            .or_else(|| {
+                // Pinched but closed: a simplified or welded mesh whose edges are shared by
+                // four faces still bounds a solid when every edge is crossed as often in each
+                // direction (its boundary as a chain is zero), and the divergence theorem
+                // needs no more than that.
+                let mesh = TriMesh::with_flags(
+                    to_parry_points(&self.vertices),
+                    self.faces.clone(),
+                    merged,
+                )
+                .ok()?;
+                has_no_boundary(mesh.indices()).then_some(mesh)
+            })
     }
 
     /// The volume, centroid and inertia of the enclosed solid (unit density), from parry3d's
@@ -520,6 +532,20 @@ fn farthest_pair_from_extremes(points: &[Point3<f64>]) -> f64 {
     best_sq.sqrt()
 }
 
+/// True when the triangles, as an oriented 2-chain, have no boundary: every edge is used as
+/// often from a to b as from b to a (a closed surface, manifold or pinched). At least one face.
+fn has_no_boundary(faces: &[[u32; 3]]) -> bool {
+    let mut balance: std::collections::HashMap<(u32, u32), i32> =
+        std::collections::HashMap::with_capacity(faces.len() * 2);
+    for f in faces {
+        for (a, b) in [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])] {
+            let (key, step) = if a < b { ((a, b), 1) } else { ((b, a), -1) };
+            *balance.entry(key).or_insert(0) += step;
+        }
+    }
+    !faces.is_empty() && balance.values().all(|&n| n == 0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -599,6 +625,39 @@ mod tests {
         open.faces.pop();
         assert!(!open.is_closed());
         assert_eq!(open.centroid().1, CentroidKind::Surface);
+    }
+
+    /// Two boxes that touch along an edge (as a vertex-clustering simplification pinches a thin
+    /// part): four faces share that edge, parry's half-edge topology refuses it, and the mesh
+    /// got its surface centroid (T-LESS obj 7 and 11 are pinched so, and every decimated copy
+    /// of obj 27 was).
+    #[test]
+    fn boxes_touching_along_an_edge_are_closed_and_get_their_volume_centroid() {
+        let moved = |m: Mesh, by: Vector3<f64>| {
+            let vertices: Vec<Point3<f64>> = m.vertices.iter().map(|p| p + by).collect();
+            (vertices, m.faces)
+        };
+        // [0, 1]³ and [1, 3] × [1, 3] × [0, 1]: the edge x = y = 1 is shared, 4 cells along z
+        // on both, so its vertices coincide.
+        let (mut vertices, mut faces) =
+            moved(shapes::cuboid(0.5, 0.5, 0.5, 4), Vector3::repeat(0.5));
+        let (v2, f2) = moved(
+            shapes::cuboid(1.0, 1.0, 0.5, 4),
+            Vector3::new(2.0, 2.0, 0.5),
+        );
+        let base = vertices.len() as u32;
+        vertices.extend(v2);
+        faces.extend(f2.iter().map(|f| f.map(|i| i + base)));
+        let pinched = Mesh::from_parts("pinched boxes", vertices, faces);
+        assert!(pinched.is_closed());
+        let (c, kind) = pinched.centroid();
+        assert_eq!(kind, CentroidKind::Volume);
+        // Volumes 1 and 4 about (0.5, 0.5, 0.5) and (2, 2, 0.5).
+        assert_relative_eq!(c, Point3::new(1.7, 1.7, 0.5), epsilon = 1e-9);
+        // A missing face still opens it.
+        let mut open = pinched.clone();
+        open.faces.pop();
+        assert!(!open.is_closed());
     }
 
     #[test]
