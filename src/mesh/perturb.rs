@@ -146,7 +146,9 @@ pub fn scaled(mesh: &Mesh, factor: f64) -> Result<Mesh> {
 
 /// Vertex clustering (Rossignac & Borrel; representatives after Lindstrom): the vertices are
 /// merged per cell of a uniform grid whose cell size is chosen (by bisection) so that at most
-/// about `target_faces` non-degenerate, distinct triangles remain. Each cell's representative
+/// `target_faces` distinct non-degenerate triangles remain (faces that land on one cluster
+/// triple are all kept, so a wall thinner than a cell keeps both its sides and a closed mesh
+/// stays closed). Each cell's representative
 /// minimises the area-weighted squared distances to the planes of its faces (so edges and corners
 /// survive), falling back to the mean of its vertices along directions the planes leave free.
 /// An error for a point cloud or `target_faces` = 0; a mesh already within the budget is
@@ -164,11 +166,11 @@ pub fn decimated(mesh: &Mesh, target_faces: usize) -> Result<Mesh> {
     let diag = mesh.bounding_box_diagonal();
     // Cell sizes from 1e-5 to 1 diagonal: the face count falls as the cells grow.
     let (mut lo, mut hi) = (diag * 1e-5, diag);
-    let mut best = cluster(mesh, hi);
+    let (mut best, _) = cluster(mesh, hi);
     for _ in 0..40 {
         let h = (lo * hi).sqrt();
-        let m = cluster(mesh, h);
-        if m.faces.len() <= target_faces {
+        let (m, distinct) = cluster(mesh, h);
+        if distinct <= target_faces {
             hi = h;
             best = m;
         } else {
@@ -183,8 +185,9 @@ pub fn decimated(mesh: &Mesh, target_faces: usize) -> Result<Mesh> {
     Ok(best)
 }
 
-/// One vertex-clustering pass with cell size `h` (see [`decimated`]).
-fn cluster(mesh: &Mesh, h: f64) -> Mesh {
+/// One vertex-clustering pass with cell size `h` (see [`decimated`]): the mesh, and its number
+/// of distinct faces (cluster triples).
+fn cluster(mesh: &Mesh, h: f64) -> (Mesh, usize) {
     let (origin, _) = mesh.bounding_box();
     let cell_of = |p: &Point3<f64>| {
         let c = (p - origin) / h;
@@ -229,20 +232,31 @@ fn cluster(mesh: &Mesh, h: f64) -> Mesh {
             Point3::from(plane_fit_point(&a[c], &b[c], &mean, h))
         })
         .collect();
-    let mut seen = std::collections::HashSet::new();
-    let mut faces = Vec::new();
-    for f in &mesh.faces {
-        let g = f.map(|i| id_of_vertex[i as usize]);
-        if g[0] == g[1] || g[1] == g[2] || g[0] == g[2] {
-            continue;
-        }
-        let mut key = g;
-        key.sort_unstable();
-        if seen.insert(key) {
-            faces.push(g);
-        }
-    }
-    Mesh::from_parts(mesh.source.clone(), vertices, faces)
+    // Every face that keeps three clusters is kept, repeats too: the clustered faces are the
+    // image of the original surface, closed wherever it was closed (the two sides of a wall
+    // thinner than a cell stay two faces of opposite orientation). Keeping one face per cluster
+    // triple left such a wall a one-sided sheet, the surface open, and the volume centroid lost
+    // (T-LESS obj 27 decimated to 25 % moved its centre by 0.5 mm); cancelling the two sides
+    // instead can erase a thin part altogether. The budget counts distinct triples, as before.
+    let faces: Vec<[u32; 3]> = mesh
+        .faces
+        .iter()
+        .map(|f| f.map(|i| id_of_vertex[i as usize]))
+        .filter(|g| g[0] != g[1] && g[1] != g[2] && g[0] != g[2])
+        .collect();
+    let distinct = faces
+        .iter()
+        .map(|g| {
+            let mut key = *g;
+            key.sort_unstable();
+            key
+        })
+        .collect::<std::collections::HashSet<_>>()
+        .len();
+    (
+        Mesh::from_parts(mesh.source.clone(), vertices, faces),
+        distinct,
+    )
 }
 
 /// The point minimising xᵀA x − 2 bᵀx (the planes' squared distances) nearest `mean`: a
@@ -415,6 +429,18 @@ mod tests {
         assert!((d.surface_area() - m.surface_area()).abs() < 0.05 * m.surface_area());
         assert!(decimated(&m, 0).is_err());
         assert_eq!(decimated(&m, usize::MAX).expect("unchanged"), m);
+    }
+
+    /// A wall thinner than the clustering cell: its two sides collapse onto the same clusters.
+    /// Keeping one face per cluster triple, whatever its orientation, left a one-sided sheet,
+    /// so the decimated copy was open and lost its volume centroid (T-LESS obj 27's moved by 0.5 mm).
+    #[test]
+    fn decimating_a_thin_plate_keeps_it_closed() {
+        let plate = subdivided(&subdivided(&shapes::cuboid(10.0, 6.0, 0.4, 6)));
+        assert!(plate.is_closed());
+        let d = decimated(&plate, plate.faces.len() / 8).expect("decimated");
+        assert!(d.faces.len() <= plate.faces.len() / 4);
+        assert!(d.is_closed());
     }
 
     #[test]
