@@ -12,6 +12,12 @@
 //! continuous axis for round objects, the least-slipping principal axis for the others) and
 //! the noise estimates: the calibration data of the continuous-axis decision.
 //!
+//! `--variants TEXT` keeps the variants whose name contains TEXT (e.g. `cloud`).
+//!
+//! `--dump DIR` also writes every perturbed model, as analysed, to
+//! `DIR/<variant>/obj_NNNNNN.ply` (ascii PLY; a cloud without faces), to look at one with
+//! `gpsym analyze --explain`.
+//!
 //! `--set tuning` (default) is the list the thresholds were tuned on (seed 1); `heldout` holds
 //! other levels (0.4 mm noise, 30k and 200k clouds, noise in % of the diameter, inches with
 //! noise), meant for other seeds. Data: `$GPSYM_SHARED` or `../shared` (as the tests).
@@ -78,6 +84,14 @@ fn in_unit(name: &str, unit: Unit, sigma_mm: f64) -> Variant {
         }),
         unit: Some(unit),
     }
+}
+
+/// The variants of `set` whose name contains `filter` (`--variants`; all when `None`).
+fn variants_matching(set: &str, filter: Option<&str>) -> Vec<Variant> {
+    variants(set)
+        .into_iter()
+        .filter(|v| filter.is_none_or(|f| v.name.contains(f)))
+        .collect()
 }
 
 fn variants(set: &str) -> Vec<Variant> {
@@ -282,6 +296,18 @@ fn flip_report(
     Ok(())
 }
 
+/// `--dump`: model `id` of variant `name` as an ascii PLY under `dir/<name as a file name>/`.
+fn dump_mesh(dir: &std::path::Path, name: &str, id: u32, mesh: &Mesh) -> gpsym::Result<()> {
+    let slug: String = name
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect();
+    let sub = dir.join(slug);
+    gpsym::util::ensure_parent_dir(&sub)?;
+    let path = sub.join(format!("obj_{id:06}.ply"));
+    gpsym::util::write_atomic(&path, mesh.to_ply_ascii().as_bytes())
+}
+
 fn shared_dir() -> PathBuf {
     let rel = std::env::var("GPSYM_SHARED").unwrap_or_else(|_| "../shared".into());
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel)
@@ -322,8 +348,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         return Ok(());
     }
+    let filter = arg_after(&args, "--variants");
+    let dump = arg_after(&args, "--dump").map(PathBuf::from);
     let mut table = Vec::new();
-    for v in variants(&set) {
+    for v in variants_matching(&set, filter.as_deref()) {
         let t0 = Instant::now();
         let opts = ReportOptions {
             unit: v.unit,
@@ -334,6 +362,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .map(|(id, m)| {
                 let (p, pose) = (v.make)(m, seed.wrapping_mul(1000) + *id as u64)?;
                 let p = p.with_source(format!("obj_{id:06}.ply"));
+                if let Some(dir) = &dump {
+                    dump_mesh(dir, &v.name, *id, &p)?;
+                }
                 Ok((*id, analyze_mesh(p, &opts, 0.0)?, pose))
             })
             .collect::<gpsym::Result<_>>()?;

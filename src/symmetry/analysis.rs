@@ -19,6 +19,33 @@ use crate::mesh::Mesh;
 use crate::{Error, Result};
 use nalgebra::{Point3, Unit, UnitQuaternion, Vector3};
 
+/// The tolerance floor (units of d) that a target's sample spacing sets, from the p95 of the
+/// unmoved probe's nearest-target distances (`SymmetryTest::spacing_floor`).
+///
+/// A probe point moved by a true symmetry meets the target no closer than its sample spacing,
+/// so the moderate band (from max(1 % d, floor)) must start beyond the spacing's own spread.
+/// A mesh's 100 000 samples (p95 ≈ 0.005–0.007 d) are the density the criteria were calibrated
+/// at: it keeps no spacing floor, and its reported floor stays exactly scale-free. A point
+/// cloud's spacing is the sensor's: above 1 % d the floor is 1.5 × its p95 (a 30 000-point cloud
+/// of T-LESS obj 11, p95 0.011 d, put 36 % of its true flip's points in a band starting at the
+/// p95 itself, against the mesh's 13 %), but never more than 2 % d (half the band's outer edge
+/// of 4 % d, so the band keeps its width) unless the p95 itself is.
+fn spacing_floor(p95: f64, point_cloud: bool) -> f64 {
+    const FACTOR: f64 = 1.5;
+    const MAX_RAISED: f64 = 0.02;
+    if !point_cloud {
+        // Below 1 % d, the band starts at 1 % anyway and twice the noise floor (≈ the p95)
+        // already bounds the median.
+        return if p95 > 0.01 { p95 } else { 0.0 };
+    }
+    let raised = p95.max((FACTOR * p95).min(MAX_RAISED));
+    if raised > 0.01 {
+        raised
+    } else {
+        0.0
+    }
+}
+
 /// The default [`AnalysisOptions::max_order`].
 pub const DEFAULT_MAX_ORDER: u32 = 24;
 
@@ -173,13 +200,7 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
         opts.n_probe,
         opts.seed,
     );
-    // A coarse cloud's probe meets its target no closer than the cloud's spacing. Below 1 % d
-    // (every mesh's 100 000 samples) it is left out: the band starts at 1 % anyway, twice the
-    // noise floor (≈ the p95 spacing) already bounds the median, and the reported floor stays
-    // exactly scale-free.
-    let spacing = Some(test.spacing_floor)
-        .filter(|&s| s > 0.01)
-        .unwrap_or(0.0);
+    let spacing = spacing_floor(test.spacing_floor, mesh.is_point_cloud());
     let abs_floor = tolerance_floor(opts, diameter, test.surface_noise)?.max(spacing);
     let raise = screen_raise(&test, mesh.is_point_cloud());
     let ctx = Ctx {
@@ -380,5 +401,29 @@ impl Ctx<'_> {
             .test
             .distances_or_give_up(r, offset, WATCH_EVERY, |d| watch.fails(d))?;
         Some(stats_of(&mut d))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::spacing_floor;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn a_meshs_calibrated_spacing_sets_no_floor() {
+        assert_eq!(spacing_floor(0.007, false), 0.0);
+        assert_relative_eq!(spacing_floor(0.012, false), 0.012);
+    }
+
+    #[test]
+    fn a_coarse_clouds_band_starts_beyond_its_spacing_but_keeps_its_width() {
+        // A 100 000-point cloud: as a mesh.
+        assert_eq!(spacing_floor(0.006, true), 0.0);
+        // 30 000 points: 1.5 × the p95.
+        assert_relative_eq!(spacing_floor(0.011, true), 0.0165);
+        // 20 000 points: raised to 2 % d at most.
+        assert_relative_eq!(spacing_floor(0.0156, true), 0.02);
+        // 10 000 points: the p95 itself is above 2 % d.
+        assert_relative_eq!(spacing_floor(0.0214, true), 0.0214);
     }
 }
