@@ -167,8 +167,8 @@ fn tless_with_vertex_noise_and_as_point_clouds_agree_with_bop() {
     }
 }
 
-const NOISE_AT_LEAST: usize = 29;
 // Seed 3 agrees 30/30 on both (session 10): one object of slack, not three.
+const NOISE_AT_LEAST: usize = 29;
 const CLOUD_AT_LEAST: usize = 29;
 
 proptest::proptest! {
