@@ -148,9 +148,9 @@ pub fn scaled(mesh: &Mesh, factor: f64) -> Result<Mesh> {
 /// merged per cell of a uniform grid whose cell size is chosen (by bisection) so that at most
 /// `target_faces` distinct non-degenerate triangles remain (faces that land on one cluster
 /// triple are all kept, so a wall thinner than a cell keeps both its sides and a closed mesh
-/// stays closed). Each cell's representative
-/// minimises the area-weighted squared distances to the planes of its faces (so edges and corners
-/// survive), falling back to the mean of its vertices along directions the planes leave free.
+/// stays closed). Each cell's representative minimises the area-weighted squared distances to
+/// the planes of its faces (so edges and corners survive), falling back to the mean of its
+/// vertices along directions the planes leave free.
 /// An error for a point cloud or `target_faces` = 0; a mesh already within the budget is
 /// returned unchanged.
 pub fn decimated(mesh: &Mesh, target_faces: usize) -> Result<Mesh> {
@@ -433,7 +433,8 @@ mod tests {
 
     /// A wall thinner than the clustering cell: its two sides collapse onto the same clusters.
     /// Keeping one face per cluster triple, whatever its orientation, left a one-sided sheet,
-    /// so the decimated copy was open and lost its volume centroid (T-LESS obj 27's moved by 0.5 mm).
+    /// so the decimated copy was open and lost its volume centroid (T-LESS obj 27's moved by
+    /// 0.5 mm).
     #[test]
     fn decimating_a_thin_plate_keeps_it_closed() {
         let plate = subdivided(&subdivided(&shapes::cuboid(10.0, 6.0, 0.4, 6)));
