@@ -247,11 +247,11 @@ fn flip_report(
         })
         .map(|(id, m, info)| {
             let Perturbed {
+                mesh,
                 pose,
                 centroid: c,
                 diameter: d,
                 test: t,
-                ..
             } = perturbed(v, *id, m, seed)?;
             let moved = info.transformed(&pose);
             let sd = moved.symmetries_discrete.unwrap_or_default();
@@ -272,13 +272,14 @@ fn flip_report(
             let mut off = (x - c.coords) / d;
             off -= axis * axis.dot(&off);
             let s = t.stats(&q, &off);
-            // The tolerance floor as the analysis sets it (4 × the surface noise, a coarse
-            // cloud's spacing above 1 % d), and the very checks of the discrete test.
-            let floor = (4.0 * t.surface_noise).max(if t.spacing_floor > 0.01 {
-                t.spacing_floor
-            } else {
-                0.0
-            });
+            // The tolerance floor as the analysis sets it, and the very checks of the discrete
+            // test.
+            let floor = gpsym::symmetry::analysis_floor(
+                &t,
+                &gpsym::symmetry::AnalysisOptions::default(),
+                d,
+                mesh.is_point_cloud(),
+            )?;
             let checks: Vec<String> = SymmetryCriteria::default()
                 .checks(&s, t.noise_floor, floor)
                 .iter()

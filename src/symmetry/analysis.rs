@@ -4,7 +4,8 @@
 //! share, with the statistics every decision is made from.
 //!
 //! Entry points: [`analyze`], [`AnalysisOptions`] (with [`DEFAULT_MAX_ORDER`] and
-//! [`MAX_ORDER_LIMIT`]), [`SymmetryAnalysis`] and [`SymmetryAxis`]; crate-internal, [`Ctx`] with
+//! [`MAX_ORDER_LIMIT`]), [`SymmetryAnalysis`] and [`SymmetryAxis`], [`analysis_floor`] (the
+//! tolerance floor it holds a [`SymmetryTest`] to); crate-internal, [`Ctx`] with
 //! [`Ctx::stats`], [`Ctx::passes`], [`Ctx::pass_stats`] and [`Ctx::continuous_stats`], and
 //! [`Detection`], one raw detection before grouping. The other methods of [`Ctx`] follow the
 //! decision's path: `search.rs` (candidates and refinement), `order.rs` (the order decision),
@@ -200,8 +201,7 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
         opts.n_probe,
         opts.seed,
     );
-    let spacing = spacing_floor(test.spacing_floor, mesh.is_point_cloud());
-    let abs_floor = tolerance_floor(opts, diameter, test.surface_noise)?.max(spacing);
+    let abs_floor = analysis_floor(&test, opts, diameter, mesh.is_point_cloud())?;
     let raise = screen_raise(&test, mesh.is_point_cloud());
     let ctx = Ctx {
         test: &test,
@@ -269,6 +269,33 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
         analysis.near_symmetries = ctx.near_symmetries(&analysis, &rejected_seeds);
     }
     Ok(analysis)
+}
+
+/// The absolute tolerance floor (units of d) that [`analyze`] holds the rotations of `test` to:
+/// the options' floors and [`AnalysisOptions::noise_factor`] × the surface noise, or a coarse
+/// point cloud's sample spacing where that is larger. `diameter` is the mesh's, in its unit.
+/// An error for invalid floor options.
+///
+/// ```
+/// use gpsym::mesh::shapes;
+/// use gpsym::symmetry::{analysis_floor, AnalysisOptions, SymmetryTest};
+/// let cube = shapes::cuboid(10.0, 10.0, 10.0, 4);
+/// let (centre, _) = cube.centroid();
+/// let d = cube.diameter();
+/// // As the analysis samples it: 100 000 target and 4 000 probe points.
+/// let test = SymmetryTest::new(&cube, centre, d, 100_000, 4_000, 7);
+/// let floor = analysis_floor(&test, &AnalysisOptions::default(), d, false).unwrap();
+/// // A clean mesh: 4 × its surface noise, far below the moderate band's 1 % of d.
+/// assert!(floor < 0.001, "{floor}");
+/// ```
+pub fn analysis_floor(
+    test: &SymmetryTest,
+    opts: &AnalysisOptions,
+    diameter: f64,
+    point_cloud: bool,
+) -> Result<f64> {
+    Ok(tolerance_floor(opts, diameter, test.surface_noise)?
+        .max(spacing_floor(test.spacing_floor, point_cloud)))
 }
 
 /// The tolerance floor in units of d: the largest of [`AnalysisOptions::rel_floor`],

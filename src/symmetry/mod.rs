@@ -37,7 +37,8 @@ mod set;
 pub mod test;
 
 pub use analysis::{
-    analyze, AnalysisOptions, SymmetryAnalysis, SymmetryAxis, DEFAULT_MAX_ORDER, MAX_ORDER_LIMIT,
+    analysis_floor, analyze, AnalysisOptions, SymmetryAnalysis, SymmetryAxis, DEFAULT_MAX_ORDER,
+    MAX_ORDER_LIMIT,
 };
 pub use category::Category;
 pub use closure::{close_group, close_group_by};
