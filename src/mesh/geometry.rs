@@ -182,13 +182,13 @@ impl Mesh {
     }
 
     /// True when the surface is closed: every edge shared by exactly two consistently oriented
-    /// faces (parry3d's half-edge topology), as the faces index the vertices or, failing that,
-    /// after merging vertices at identical positions (a textured mesh duplicates them along its
-    /// UV seams) and dropping the triangles that degenerate. Merging comes second because it can
-    /// also pinch a closed surface: YCB-V's tomato soup can has two vertices at one position,
-    /// and merged, four faces share an edge. A pinched surface (a simplified mesh whose
-    /// clusters meet at an edge or a vertex) is closed too when every edge is crossed as often
-    /// in each direction: it still bounds a solid, and its volume centroid is exact.
+    /// faces (parry3d's half-edge topology) as the faces index the vertices or, failing that,
+    /// every edge crossed as often in each direction (the surface's boundary as a 2-chain is
+    /// zero) after merging vertices at identical positions (a textured mesh duplicates them
+    /// along its UV seams) and dropping the triangles that degenerate. The second test accepts
+    /// pinched surfaces, whose edges four faces share: a simplified mesh whose clusters meet at
+    /// an edge or a vertex, or a welded one (YCB-V's tomato soup can has two vertices at one
+    /// position). They still bound a solid, and its volume centroid is exact.
     pub fn is_closed(&self) -> bool {
         self.closed_surface().is_some()
     }
@@ -198,34 +198,27 @@ impl Mesh {
         if self.faces.is_empty() {
             return None;
         }
-        let closed = |flags: TriMeshFlags| {
-            let mesh =
-                TriMesh::with_flags(to_parry_points(&self.vertices), self.faces.clone(), flags)
-                    .ok()?;
-            // A non-manifold or inconsistently oriented mesh has no topology; a border
-            // half-edge has no twin.
-            let closed = mesh
-                .topology()
-                .is_some_and(|t| t.half_edges.iter().all(|h| h.twin != u32::MAX));
-            closed.then_some(mesh)
+        let build = |flags: TriMeshFlags| {
+            TriMesh::with_flags(to_parry_points(&self.vertices), self.faces.clone(), flags).ok()
         };
-        let merged =
-            TriMeshFlags::MERGE_DUPLICATE_VERTICES | TriMeshFlags::DELETE_DEGENERATE_TRIANGLES;
-        closed(TriMeshFlags::HALF_EDGE_TOPOLOGY)
-            .or_else(|| closed(TriMeshFlags::HALF_EDGE_TOPOLOGY | merged))
-            .or_else(|| {
-                // Pinched but closed: a simplified or welded mesh whose edges are shared by
-                // four faces still bounds a solid when every edge is crossed as often in each
-                // direction (its boundary as a chain is zero), and the divergence theorem
-                // needs no more than that.
-                let mesh = TriMesh::with_flags(
-                    to_parry_points(&self.vertices),
-                    self.faces.clone(),
-                    merged,
-                )
-                .ok()?;
-                has_no_boundary(mesh.indices()).then_some(mesh)
+        // A non-manifold or inconsistently oriented mesh has no topology; a border half-edge
+        // has no twin.
+        let manifold = || {
+            build(TriMeshFlags::HALF_EDGE_TOPOLOGY).filter(|mesh| {
+                mesh.topology()
+                    .is_some_and(|t| t.half_edges.iter().all(|h| h.twin != u32::MAX))
             })
+        };
+        // A closed manifold after welding passes this too (each edge once in each direction),
+        // so no half-edge test of the welded mesh is needed; the divergence theorem behind the
+        // volume centroid needs no more than a zero boundary.
+        let welded_cycle = || {
+            build(
+                TriMeshFlags::MERGE_DUPLICATE_VERTICES | TriMeshFlags::DELETE_DEGENERATE_TRIANGLES,
+            )
+            .filter(|mesh| has_no_boundary(mesh.indices()))
+        };
+        manifold().or_else(welded_cycle)
     }
 
     /// The volume, centroid and inertia of the enclosed solid (unit density), from parry3d's
