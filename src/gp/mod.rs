@@ -46,11 +46,29 @@ impl GroupedPrimitives {
         order: u32,
         tip_over_ring: f64,
     ) -> (GroupedPrimitives, crate::symmetry::SymmetrySet) {
+        Self::ideal_discrete_with_ring_height(order, tip_over_ring, 0.0)
+    }
+
+    /// [`ideal_discrete`](Self::ideal_discrete) with the ring lifted `ring_height_over_radius`
+    /// (in ring radii) along the axis, off the plane through the centroid where gpsym's own
+    /// GPs put it. A tip as long as the ring is safe in that plane for every order, not off
+    /// it: at height 1 the 3-fold GP has three incorrect MGPD minima, half-turns about axes
+    /// perpendicular to the symmetry axis (docs/validation.md).
+    ///
+    /// ```
+    /// let (gp, _) = gpsym::gp::GroupedPrimitives::ideal_discrete_with_ring_height(3, 1.0, 0.5);
+    /// assert!(gp.groups[2].iter().all(|p| p.z == 0.5));
+    /// ```
+    pub fn ideal_discrete_with_ring_height(
+        order: u32,
+        tip_over_ring: f64,
+        ring_height_over_radius: f64,
+    ) -> (GroupedPrimitives, crate::symmetry::SymmetrySet) {
         use std::f64::consts::TAU;
         let turn = |k: u32| TAU * k as f64 / order.max(1) as f64;
         let c = Point3::origin();
         let ring = (0..order)
-            .map(|k| Point3::new(turn(k).cos(), turn(k).sin(), 0.0))
+            .map(|k| Point3::new(turn(k).cos(), turn(k).sin(), ring_height_over_radius))
             .collect();
         let gp = GroupedPrimitives {
             metric: GpMetric::Mgpd,
