@@ -186,6 +186,19 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
     // Every Mesh is valid (its constructors check, its fields are private): no empty or
     // inconsistent mesh reaches this point.
     let (centroid, centroid_kind) = mesh.centroid();
+    let surface_centred;
+    let opts = if centroid_kind == crate::mesh::CentroidKind::Volume {
+        opts
+    } else {
+        surface_centred = AnalysisOptions {
+            criteria: SymmetryCriteria {
+                max_axis_offset: SURFACE_CENTROID_OFFSET_FACTOR * opts.criteria.max_axis_offset,
+                ..opts.criteria.clone()
+            },
+            ..opts.clone()
+        };
+        &surface_centred
+    };
     let diameter = mesh.diameter();
     if !(diameter.is_finite() && diameter > 0.0) {
         return Err(Error::mesh(
@@ -358,6 +371,13 @@ pub(super) struct Ctx<'a> {
 const SCREEN_MAX: f64 = 0.016;
 /// After refinement a line whose truncated mean exceeds this is dropped before the full test.
 const REFINED_MAX: f64 = 0.012;
+
+/// How much further from the axis the centroid of a surface (an open mesh) or a point cloud
+/// may lie than a closed mesh's volume centroid ([`SymmetryCriteria::max_axis_offset`]): thin
+/// features carry much surface and little volume, and pull the surface's centroid further.
+/// The true axes of the T-LESS objects lie 1.6–2.1 × as far from their clouds' point means as
+/// from their volume centroids (obj 12: 0.0118 against 0.0057 d).
+pub(super) const SURFACE_CENTROID_OFFSET_FACTOR: f64 = 2.0;
 
 /// Probe points of a line refinement ([`refine_line`](super::refine::refine_line)) and of each
 /// offset step of `Ctx::move_line`.

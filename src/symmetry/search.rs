@@ -375,7 +375,8 @@ impl Ctx<'_> {
             Some(d) if !d.provisional => Some(self.refine_on_large_turns(d, &angle_set)),
             moved => provisional
                 .or(moved)
-                .or_else(|| self.refine_jointly(line, &angle_set)),
+                .or_else(|| self.refine_jointly(line, &angle_set))
+                .or_else(|| self.refine_by_icp(line, &angle_set)),
         }
     }
 
@@ -402,6 +403,54 @@ impl Ctx<'_> {
             offset: joint.offset,
         };
         self.decide_order(joint)
+            .filter(|d| !d.provisional)
+            .map(|d| self.refine_on_large_turns(d, angles))
+    }
+
+    /// The last try, for the same nearly-passing lines as [`refine_jointly`](Self::refine_jointly):
+    /// ICP on the whole line ([`SymmetryTest::line_step`]) on the large angles, then the order
+    /// decided. Nelder–Mead on the truncated mean follows a valley of tilted lines through the
+    /// wrong point when the centroid is off the axis (a point cloud's centroid is its surface's:
+    /// T-LESS obj 12's 20 000-point cloud, 1.4 % d and 3° off).
+    fn refine_by_icp(&self, mut line: AxisLine, angles: &[f64]) -> Option<Detection> {
+        let score = line_score(self.test, &line, angles, REFINE_PROBES, REFINE_CAP);
+        if score > 1.5 * self.refined_max {
+            return None;
+        }
+        let big: Vec<f64> = angles.iter().copied().filter(|a| *a > 0.5).collect();
+        let angles_for_icp = if big.is_empty() { vec![PI] } else { big };
+        for _ in 0..ICP_STEPS {
+            let steps: Vec<_> = angles_for_icp
+                .iter()
+                .filter_map(|&a| {
+                    self.test
+                        .line_step(&line.dir, &line.offset, a, usize::MAX, ICP_INLIER)
+                })
+                .collect();
+            if steps.is_empty() {
+                return None;
+            }
+            let dir = Unit::new_normalize(
+                steps
+                    .iter()
+                    .map(|(d, _)| d.into_inner())
+                    .sum::<Vector3<f64>>(),
+            );
+            let mut offset =
+                steps.iter().map(|(_, o)| *o).sum::<Vector3<f64>>() / steps.len() as f64;
+            offset -= dir.into_inner() * dir.dot(&offset);
+            let moved =
+                (dir.into_inner() - line.dir.into_inner()).norm() + (offset - line.offset).norm();
+            line = AxisLine { dir, offset };
+            if moved < 1e-6 {
+                break;
+            }
+        }
+        let line = AxisLine {
+            dir: canonical(line.dir),
+            offset: line.offset,
+        };
+        self.decide_order(line)
             .filter(|d| !d.provisional)
             .map(|d| self.refine_on_large_turns(d, angles))
     }
@@ -546,6 +595,10 @@ impl Ctx<'_> {
             .unwrap_or_default()
     }
 }
+
+/// ICP iterations of `refine_by_icp` and its inlier radius (units of d).
+const ICP_STEPS: usize = 60;
+const ICP_INLIER: f64 = 0.03;
 
 /// The rotations of C_n nearest to a half, a third and a quarter turn (angles, radians): the
 /// ones that move the surface most, and so hold an axis direction best in a refinement.

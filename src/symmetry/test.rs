@@ -175,6 +175,81 @@ impl SymmetryTest {
         new - axis.into_inner() * axis.dot(&new)
     }
 
+    /// One ICP step for the whole axis line of a rotation by `angle_rad` about `axis` through
+    /// `center + offset`: the rigid motion S that best maps the probe points onto their
+    /// nearest targets (within `inlier`) after the rotation (Kabsch), whose own rotation axis
+    /// and fixed line are the new axis line. Unlike [`offset_step`](Self::offset_step) it
+    /// moves direction and position together: a line through the wrong point tilts to
+    /// compensate, and the two alternated stall there (a point cloud's centroid is its
+    /// surface's, 1.4 % d off T-LESS obj 12's axis). Returns `None` without ten inliers or when
+    /// S is no longer a turn about a line near `axis` (within 30°).
+    pub fn line_step(
+        &self,
+        axis: &nalgebra::Unit<Vector3<f64>>,
+        offset: &Vector3<f64>,
+        angle_rad: f64,
+        n: usize,
+        inlier: f64,
+    ) -> Option<(nalgebra::Unit<Vector3<f64>>, Vector3<f64>)> {
+        let r = UnitQuaternion::from_axis_angle(axis, angle_rad);
+        let m = r.to_rotation_matrix().matrix().cast::<f32>();
+        let o = offset.cast::<f32>();
+        let shift = o - m * o;
+        let pairs: Vec<(Vector3<f64>, Vector3<f64>)> = self
+            .probe
+            .iter()
+            .take(n)
+            .filter_map(|p| {
+                let (_, item) = self.nearest_within(&(m * p + shift), inlier)?;
+                let t = self.target.get(item)?;
+                Some((
+                    p.cast::<f64>(),
+                    Vector3::new(t[0], t[1], t[2]).cast::<f64>(),
+                ))
+            })
+            .collect();
+        if pairs.len() < 10 {
+            return None;
+        }
+        let count = pairs.len() as f64;
+        let pc = pairs.iter().map(|(p, _)| p).sum::<Vector3<f64>>() / count;
+        let tc = pairs.iter().map(|(_, t)| t).sum::<Vector3<f64>>() / count;
+        let h: nalgebra::Matrix3<f64> = pairs
+            .iter()
+            .map(|(p, t)| (p - pc) * (t - tc).transpose())
+            .sum();
+        let svd = h.svd(true, true);
+        let (u, v_t) = (svd.u?, svd.v_t?);
+        let mut d = nalgebra::Matrix3::identity();
+        d[(2, 2)] = (v_t.transpose() * u.transpose()).determinant().signum();
+        let rs = v_t.transpose() * d * u.transpose();
+        let ts = tc - rs * pc;
+        let (dir, angle) =
+            UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(rs))
+                .axis_angle()?;
+        // The same motion about the axis turned the other way round, by the opposite angle.
+        let (dir, angle) = if dir.dot(axis) < 0.0 {
+            (-dir, -angle)
+        } else {
+            (dir, angle)
+        };
+        if dir.dot(axis) < (30f64).to_radians().cos() {
+            return None;
+        }
+        // The fixed line of x ↦ Rs x + ts: (I − Rs) x = ts in the plane perpendicular to the
+        // axis, as in `offset_step`.
+        let (e1, e2) = crate::symmetry::refine::perpendicular_basis(&dir);
+        let (tu, tv) = (ts.dot(&e1), ts.dot(&e2));
+        let (c, s) = (angle.cos(), angle.sin());
+        let det = (1.0 - c).powi(2) + s * s;
+        if det < 1e-9 {
+            return None;
+        }
+        let du = ((1.0 - c) * tu - s * tv) / det;
+        let dv = (s * tu + (1.0 - c) * tv) / det;
+        Some((dir, e1.into_inner() * du + e2.into_inner() * dv))
+    }
+
     /// Builds the test from `n_target` target and `n_probe` probe samples of the surface. A
     /// point cloud is split instead (`split_cloud`): its points are the only samples of the
     /// surface there are, and a probe drawn from the target itself would land on it exactly.
@@ -629,5 +704,33 @@ impl SymmetryTest {
             .collect();
         out.sort_by(|a, b| b.share.total_cmp(&a.share));
         out
+    }
+}
+
+#[cfg(test)]
+mod line_step_tests {
+    use super::*;
+    use crate::mesh::shapes;
+    use nalgebra::Unit;
+
+    /// From a line through the wrong point, tilted to compensate (what a refinement of the
+    /// direction alone returns there), ICP on the whole line returns to the box's 2-fold axis.
+    #[test]
+    fn icp_on_the_whole_line_leaves_the_tilted_line_through_the_wrong_point() {
+        let mesh = shapes::cuboid(30.0, 20.0, 10.0, 8);
+        let (c, _) = mesh.centroid();
+        let test = SymmetryTest::new(&mesh, c, mesh.diameter(), 50_000, 4_000, 3);
+        let tilt = 3f64.to_radians();
+        let mut dir = Unit::new_normalize(Vector3::new(tilt.sin(), 0.0, tilt.cos()));
+        let mut offset = Vector3::new(0.01, 0.004, 0.0);
+        offset -= dir.into_inner() * dir.dot(&offset);
+        for _ in 0..40 {
+            let (d, o) = test
+                .line_step(&dir, &offset, std::f64::consts::PI, usize::MAX, 0.03)
+                .expect("inliers");
+            (dir, offset) = (d, o);
+        }
+        assert!(dir.z > 0.3f64.to_radians().cos(), "{dir:?}");
+        assert!(offset.norm() < 0.002, "{offset:?}");
     }
 }

@@ -167,6 +167,28 @@ fn tless_with_vertex_noise_and_as_point_clouds_agree_with_bop() {
     }
 }
 
+/// A point cloud's centre is the mean of its points, which T-LESS obj 12's surface pulls 1.4 % d
+/// off its 2-fold axis (its volume centroid is 0.6 % d off). Refined through that point, the
+/// axis tilts 3° to compensate and the half-turn fails; an ICP on the whole line
+/// (`SymmetryTest::line_step`) finds it (seed 7, 20 000 points with 0.3 mm of noise).
+#[test]
+fn obj12_cloud_axis_off_its_point_mean_is_found() {
+    let (id, m) = tless().iter().find(|(id, _)| *id == 12).expect("obj 12");
+    let (cloud, _) = Perturbation::Cloud(20_000, 0.3)
+        .apply(m, 7000 + *id as u64)
+        .expect("cloud");
+    let a = analyze(&cloud, &AnalysisOptions::default()).expect("analysis");
+    assert_eq!(a.category, Category::Discrete, "{:?}", a.near_symmetries);
+    assert_eq!(a.axes[0].order, Some(2));
+    assert!(
+        a.axes[0].axis.z.abs() > 1f64.to_radians().cos(),
+        "{:?}",
+        a.axes[0]
+    );
+    // The mesh's own axis passes x = 0.20 mm, the cloud's point mean is at x = -1.22 mm.
+    assert!(a.axes[0].point.x > -0.3, "{:?}", a.axes[0]);
+}
+
 // Seed 3 agrees 30/30 on both (session 10): one object of slack, not three.
 const NOISE_AT_LEAST: usize = 29;
 const CLOUD_AT_LEAST: usize = 29;
