@@ -25,6 +25,19 @@ impl Ctx<'_> {
     ) -> Result<SymmetryAnalysis> {
         let rho = self.opts.rho;
         let to_point = |d: &Detection| centroid + d.line.offset * diameter;
+        // The point a group of axes turns about (offset from the centroid): a solid's volume
+        // centroid, which its every symmetry fixes exactly; else (a cloud's point mean, an
+        // open surface's centroid, which an unevenly scanned surface pulls off the centre:
+        // YCB-V's foam brick by 1.3 % d) the point of the first generator's line (the highest
+        // order, the best residual) nearest the centroid. The point where all the lines meet
+        // was tried: it lets a near-flip pick its own height on the main axis, and T-LESS
+        // obj 27's flips then passed on its clouds (seed 7: 5 rows lost).
+        let centre_of = |lines: &[AxisLine]| match lines {
+            [one] => one.offset,
+            _ if centroid_kind == crate::mesh::CentroidKind::Volume => Vector3::zeros(),
+            [first, ..] => first.offset,
+            [] => Vector3::zeros(),
+        };
         let mut continuous_line = detections.iter().find(|d| d.order.is_none()).cloned();
         let mut axes: Vec<SymmetryAxis> = Vec::new();
         let mut group = vec![UnitQuaternion::identity()];
@@ -87,12 +100,8 @@ impl Ctx<'_> {
                     })
                     .collect();
                 generators.push(g);
-                // The closure's rotations turn about the point where its generators' lines
-                // meet: the centroid on a closed mesh, where every line starts, but not the
-                // mean of a cloud's points, which an unevenly scanned surface pulls off the
-                // centre (YCB-V's foam brick: 1.3 % d).
                 let lines: Vec<AxisLine> = gens.iter().chain([&d]).map(|x| x.line).collect();
-                let offset = common_point(&lines);
+                let offset = centre_of(&lines);
                 if let Some(closed) = close_group(&generators, 240) {
                     // Orders up to the default limit are checked even below a lower
                     // `max_order`: a verified group the limit cuts would be reported as a
@@ -121,7 +130,7 @@ impl Ctx<'_> {
                 )));
             }
             let lines: Vec<AxisLine> = gens.iter().map(|x| x.line).collect();
-            let centre = centroid + common_point(&lines) * diameter;
+            let centre = centroid + centre_of(&lines) * diameter;
             axes = axes_of_group(&group, rho)
                 .into_iter()
                 .map(|(dir, n)| {
@@ -333,61 +342,4 @@ fn canonical_flip_axis(c: &Unit<Vector3<f64>>) -> Unit<Vector3<f64>> {
         .unwrap_or_else(Vector3::x);
     let perpendicular = pick - c.into_inner() * pick.dot(c);
     canonical(Unit::new_normalize(perpendicular))
-}
-
-/// The point (offset from the centroid, units of d) nearest to all `lines` in the least-squares
-/// sense: their intersection when they meet. One line gives its own point nearest the
-/// centroid; no lines, or parallel ones only, give the centroid's offset where the system is
-/// singular.
-fn common_point(lines: &[AxisLine]) -> Vector3<f64> {
-    if let [one] = lines {
-        return one.offset;
-    }
-    let (a, b) = lines.iter().fold(
-        (nalgebra::Matrix3::zeros(), Vector3::zeros()),
-        |(a, b), l| {
-            let e = l.dir.into_inner();
-            let p = nalgebra::Matrix3::identity() - e * e.transpose();
-            (a + p, b + p * l.offset)
-        },
-    );
-    a.try_inverse()
-        .filter(|_| lines.len() >= 2)
-        .map_or(Vector3::zeros(), |inv| inv * b)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use approx::assert_relative_eq;
-
-    fn line(dir: Vector3<f64>, through: Vector3<f64>) -> AxisLine {
-        let dir = Unit::new_normalize(dir);
-        AxisLine {
-            dir,
-            offset: through - dir.into_inner() * dir.dot(&through),
-        }
-    }
-
-    #[test]
-    fn lines_that_meet_off_the_centroid_give_their_meeting_point() {
-        let p = Vector3::new(0.01, -0.02, 0.015);
-        let lines = [
-            line(Vector3::y(), p),
-            line(Vector3::z(), p),
-            line(Vector3::new(1.0, 0.0, 1.0), p),
-        ];
-        assert_relative_eq!(common_point(&lines), p, epsilon = 1e-12);
-        // Two suffice; one gives its own point nearest the centroid.
-        assert_relative_eq!(common_point(&lines[..2]), p, epsilon = 1e-12);
-        assert_relative_eq!(common_point(&lines[..1]), lines[0].offset);
-    }
-
-    #[test]
-    fn parallel_lines_or_none_leave_the_centroid() {
-        assert_eq!(common_point(&[]), Vector3::zeros());
-        let a = line(Vector3::z(), Vector3::new(0.01, 0.0, 0.0));
-        let b = line(Vector3::z(), Vector3::new(0.0, 0.01, 0.0));
-        assert_eq!(common_point(&[a, b]), Vector3::zeros());
-    }
 }
