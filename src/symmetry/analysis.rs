@@ -186,18 +186,19 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
     // Every Mesh is valid (its constructors check, its fields are private): no empty or
     // inconsistent mesh reaches this point.
     let (centroid, centroid_kind) = mesh.centroid();
-    let surface_centred;
-    let opts = if centroid_kind == crate::mesh::CentroidKind::Volume {
+    let surface_centred = centroid_kind != crate::mesh::CentroidKind::Volume;
+    let with_surface_bound;
+    let opts = if !surface_centred {
         opts
     } else {
-        surface_centred = AnalysisOptions {
+        with_surface_bound = AnalysisOptions {
             criteria: SymmetryCriteria {
                 max_axis_offset: SURFACE_CENTROID_OFFSET_FACTOR * opts.criteria.max_axis_offset,
                 ..opts.criteria.clone()
             },
             ..opts.clone()
         };
-        &surface_centred
+        &with_surface_bound
     };
     let diameter = mesh.diameter();
     if !(diameter.is_finite() && diameter > 0.0) {
@@ -222,6 +223,7 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
         abs_floor,
         screen_max: SCREEN_MAX + raise,
         refined_max: REFINED_MAX + raise,
+        surface_centred,
     };
 
     // Spherical: generic rotations about generic axes all pass.
@@ -364,6 +366,9 @@ pub(super) struct Ctx<'a> {
     /// [`SCREEN_MAX`] and [`REFINED_MAX`], raised by [`screen_raise`].
     pub(super) screen_max: f64,
     pub(super) refined_max: f64,
+    /// Whether the centre is a surface's centroid or a cloud's point mean rather than a
+    /// solid's volume centroid: axis lines may then lie further off it.
+    pub(super) surface_centred: bool,
 }
 
 /// Screening keeps candidates whose truncated mean is below this; true symmetries of T-LESS sit

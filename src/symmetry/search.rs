@@ -411,8 +411,14 @@ impl Ctx<'_> {
     /// ICP on the whole line ([`SymmetryTest::line_step`]) on the large angles, then the order
     /// decided. Nelder–Mead on the truncated mean follows a valley of tilted lines through the
     /// wrong point when the centroid is off the axis (a point cloud's centroid is its surface's:
-    /// T-LESS obj 12's 20 000-point cloud, 1.4 % d and 3° off).
+    /// T-LESS obj 12's 20 000-point cloud, 1.4 % d and 3° off). Only about a surface's
+    /// centroid: a solid's axes lie within 0.8 % d of its volume centroid (every T-LESS
+    /// variant), where the joint refinement reaches, and on noisy meshes ICP only made a
+    /// near-flip pass (T-LESS obj 21, seed 13: three rows lost).
     fn refine_by_icp(&self, mut line: AxisLine, angles: &[f64]) -> Option<Detection> {
+        if !self.surface_centred {
+            return None;
+        }
         let score = line_score(self.test, &line, angles, REFINE_PROBES, REFINE_CAP);
         if score > 1.5 * self.refined_max {
             return None;
