@@ -430,7 +430,7 @@ impl Ctx<'_> {
                 .iter()
                 .filter_map(|&a| {
                     self.test
-                        .line_step(&line.dir, &line.offset, a, usize::MAX, ICP_INLIER)
+                        .line_step(&line.dir, &line.offset, a, REFINE_PROBES, ICP_INLIER)
                 })
                 .collect();
             if steps.is_empty() {
@@ -448,7 +448,7 @@ impl Ctx<'_> {
             let moved =
                 (dir.into_inner() - line.dir.into_inner()).norm() + (offset - line.offset).norm();
             line = AxisLine { dir, offset };
-            if moved < 1e-6 {
+            if moved < 1e-5 {
                 break;
             }
         }
