@@ -158,20 +158,11 @@ impl SymmetryTest {
         if count < 10 {
             return *offset;
         }
-        let t = sum / count as f64;
-        // Solve (I − R) Δo = t in the plane perpendicular to the axis: (I − R) acts there as a
-        // scaled rotation with |1 − e^{iθ}| = 2 sin(θ/2).
-        let (u, v) = crate::symmetry::refine::perpendicular_basis(axis);
-        let (tu, tv) = (t.dot(&u), t.dot(&v));
-        let (c, s) = (angle_rad.cos(), angle_rad.sin());
-        // (I − R) in the (u, v) basis: [[1 − c, s], [−s, 1 − c]]
-        let det = (1.0 - c).powi(2) + s * s;
-        if det < 1e-9 {
+        let Some((along_u, along_v)) = solve_turn_in_plane(axis, angle_rad, &(sum / count as f64))
+        else {
             return *offset;
-        }
-        let du = ((1.0 - c) * tu - s * tv) / det;
-        let dv = (s * tu + (1.0 - c) * tv) / det;
-        let new = offset + u.into_inner() * du + v.into_inner() * dv;
+        };
+        let new = offset + along_u + along_v;
         new - axis.into_inner() * axis.dot(&new)
     }
 
@@ -236,18 +227,9 @@ impl SymmetryTest {
         if dir.dot(axis) < (30f64).to_radians().cos() {
             return None;
         }
-        // The fixed line of x ↦ Rs x + ts: (I − Rs) x = ts in the plane perpendicular to the
-        // axis, as in `offset_step`.
-        let (e1, e2) = crate::symmetry::refine::perpendicular_basis(&dir);
-        let (tu, tv) = (ts.dot(&e1), ts.dot(&e2));
-        let (c, s) = (angle.cos(), angle.sin());
-        let det = (1.0 - c).powi(2) + s * s;
-        if det < 1e-9 {
-            return None;
-        }
-        let du = ((1.0 - c) * tu - s * tv) / det;
-        let dv = (s * tu + (1.0 - c) * tv) / det;
-        Some((dir, e1.into_inner() * du + e2.into_inner() * dv))
+        // The fixed line of x ↦ Rs x + ts: (I − Rs) x = ts in the plane perpendicular to the axis.
+        let (along_u, along_v) = solve_turn_in_plane(&dir, angle, &ts)?;
+        Some((dir, along_u + along_v))
     }
 
     /// Builds the test from `n_target` target and `n_probe` probe samples of the surface. A
@@ -501,6 +483,28 @@ impl SymmetryTest {
         let mut d = self.distances(r, offset, usize::MAX);
         stats_of(&mut d)
     }
+}
+
+/// x in the plane perpendicular to `axis` with (I − R) x = t's part in that plane, R the turn by
+/// `angle_rad` about `axis` ((I − R) acts there as a scaled rotation, |1 − e^{iθ}| = 2 sin(θ/2)),
+/// as its two components along the plane's basis ([`perpendicular_basis`](crate::symmetry::refine::perpendicular_basis)).
+/// `None` for a turn too small to solve for (the identity moves nothing).
+fn solve_turn_in_plane(
+    axis: &nalgebra::Unit<Vector3<f64>>,
+    angle_rad: f64,
+    t: &Vector3<f64>,
+) -> Option<(Vector3<f64>, Vector3<f64>)> {
+    let (u, v) = crate::symmetry::refine::perpendicular_basis(axis);
+    let (tu, tv) = (t.dot(&u), t.dot(&v));
+    let (c, s) = (angle_rad.cos(), angle_rad.sin());
+    // (I − R) in the (u, v) basis: [[1 − c, s], [−s, 1 − c]]
+    let det = (1.0 - c).powi(2) + s * s;
+    if det < 1e-9 {
+        return None;
+    }
+    let du = ((1.0 - c) * tu - s * tv) / det;
+    let dv = (s * tu + (1.0 - c) * tv) / det;
+    Some((u.into_inner() * du, v.into_inner() * dv))
 }
 
 /// The k-d tree over the target samples (ids are their indices).
