@@ -126,6 +126,29 @@ impl SymmetryTest {
         found.map(|(d2, id)| ((d2 as f64).sqrt(), id as usize))
     }
 
+    /// The first `n` probe points p turned by `angle_rad` about `axis` through
+    /// `center + offset` (q), with their nearest targets t within `inlier`: the correspondences
+    /// of an ICP step, as (p, q, t), those without a target within `inlier` left out.
+    fn inlier_pairs<'a>(
+        &'a self,
+        axis: &nalgebra::Unit<Vector3<f64>>,
+        offset: &Vector3<f64>,
+        angle_rad: f64,
+        n: usize,
+        inlier: f64,
+    ) -> impl Iterator<Item = (&'a Vector3<f32>, Vector3<f32>, Vector3<f32>)> + 'a {
+        let r = UnitQuaternion::from_axis_angle(axis, angle_rad);
+        let m = r.to_rotation_matrix().matrix().cast::<f32>();
+        let o = offset.cast::<f32>();
+        let shift = o - m * o;
+        self.probe.iter().take(n).filter_map(move |p| {
+            let q = m * p + shift;
+            let (_, item) = self.nearest_within(&q, inlier)?;
+            let t = self.target.get(item)?;
+            Some((p, q, Vector3::new(t[0], t[1], t[2])))
+        })
+    }
+
     /// One ICP-style update of the axis line's position for a rotation by `angle_rad` about
     /// `axis` through `center + offset`: the mean residual vector of the inlier correspondences
     /// (within `inlier` of the surface) is the translation error t, and (I − R)·Δo = t gives the
@@ -138,21 +161,10 @@ impl SymmetryTest {
         n: usize,
         inlier: f64,
     ) -> Vector3<f64> {
-        let r = UnitQuaternion::from_axis_angle(axis, angle_rad);
-        let m = r.to_rotation_matrix().matrix().cast::<f32>();
-        let o = offset.cast::<f32>();
-        let shift = o - m * o;
         let mut sum = Vector3::<f64>::zeros();
         let mut count = 0usize;
-        for p in self.probe.iter().take(n) {
-            let q = m * p + shift;
-            let Some((_, item)) = self.nearest_within(&q, inlier) else {
-                continue;
-            };
-            let Some(t) = self.target.get(item) else {
-                continue;
-            };
-            sum += (Vector3::new(t[0], t[1], t[2]) - q).cast::<f64>();
+        for (_, q, t) in self.inlier_pairs(axis, offset, angle_rad, n, inlier) {
+            sum += (t - q).cast::<f64>();
             count += 1;
         }
         if count < 10 {
@@ -182,22 +194,9 @@ impl SymmetryTest {
         n: usize,
         inlier: f64,
     ) -> Option<(nalgebra::Unit<Vector3<f64>>, Vector3<f64>)> {
-        let r = UnitQuaternion::from_axis_angle(axis, angle_rad);
-        let m = r.to_rotation_matrix().matrix().cast::<f32>();
-        let o = offset.cast::<f32>();
-        let shift = o - m * o;
         let pairs: Vec<(Vector3<f64>, Vector3<f64>)> = self
-            .probe
-            .iter()
-            .take(n)
-            .filter_map(|p| {
-                let (_, item) = self.nearest_within(&(m * p + shift), inlier)?;
-                let t = self.target.get(item)?;
-                Some((
-                    p.cast::<f64>(),
-                    Vector3::new(t[0], t[1], t[2]).cast::<f64>(),
-                ))
-            })
+            .inlier_pairs(axis, offset, angle_rad, n, inlier)
+            .map(|(p, _, t)| (p.cast::<f64>(), t.cast::<f64>()))
             .collect();
         if pairs.len() < 10 {
             return None;
