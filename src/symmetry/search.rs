@@ -423,8 +423,7 @@ impl Ctx<'_> {
         if score > 1.5 * self.refined_max {
             return None;
         }
-        let big: Vec<f64> = angles.iter().copied().filter(|a| *a > 0.5).collect();
-        let angles_for_icp = if big.is_empty() { vec![PI] } else { big };
+        let angles_for_icp = large_angles_or_half_turn(angles);
         for _ in 0..ICP_STEPS {
             let steps: Vec<_> = angles_for_icp
                 .iter()
@@ -486,8 +485,7 @@ impl Ctx<'_> {
     /// Four ICP offset updates of `line` on the large angles among `angles` (a half turn
     /// without any), the direction kept.
     fn offset_steps(&self, mut line: AxisLine, angles: &[f64], n_probe: usize) -> AxisLine {
-        let big: Vec<f64> = angles.iter().copied().filter(|a| *a > 0.5).collect();
-        let angles_for_offset = if big.is_empty() { vec![PI] } else { big };
+        let angles_for_offset = large_angles_or_half_turn(angles);
         for _ in 0..4 {
             let mut o = Vector3::zeros();
             for &a in &angles_for_offset {
@@ -599,6 +597,17 @@ impl Ctx<'_> {
             .find(|&n| screen(n))
             .map(|n| vec![TAU / n as f64])
             .unwrap_or_default()
+    }
+}
+
+/// The angles above 0.5 rad among `angles` (the ones that move a line most), or a half turn
+/// when there are none: what the ICP steps of `offset_steps` and `refine_by_icp` align on.
+fn large_angles_or_half_turn(angles: &[f64]) -> Vec<f64> {
+    let big: Vec<f64> = angles.iter().copied().filter(|a| *a > 0.5).collect();
+    if big.is_empty() {
+        vec![PI]
+    } else {
+        big
     }
 }
 
