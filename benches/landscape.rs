@@ -6,11 +6,11 @@
 use std::hint::black_box;
 use std::time::Duration;
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{Criterion, criterion_group, criterion_main};
 use gpsym::landscape::{
-    find_minima, validate_landscape, Descent, Landscape, MinimaOptions, ReportMeta, ValidateOptions,
+    Descent, Landscape, MinimaOptions, ReportMeta, ValidateOptions, find_minima, validate_landscape,
 };
-use gpsym::so3::{super_fibonacci, Neighbours};
+use gpsym::so3::{Neighbours, super_fibonacci};
 use gpsym::symmetry::SymmetrySet;
 use nalgebra::{Point3, UnitQuaternion, Vector3};
 use rayon::prelude::*;
@@ -90,11 +90,7 @@ fn octahedral() -> Vec<UnitQuaternion<f64>> {
 
 /// Covering radii of super-Fibonacci sets (reference doc §7.2 / measured).
 fn covering_deg(n: usize) -> f64 {
-    if n >= 1_000_000 {
-        2.43
-    } else {
-        5.3
-    }
+    if n >= 1_000_000 { 2.43 } else { 5.3 }
 }
 
 fn bench_size(c: &mut Criterion, n: usize, label: &str) {

@@ -5,7 +5,7 @@
 use std::hint::black_box;
 use std::time::Duration;
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{Criterion, criterion_group, criterion_main};
 use gpsym::gp::{GpMetric, GroupedPrimitives};
 use gpsym::metric::{adds_batch, amgpd_batch, bop_symmetry_transforms, mssd, mssd_batch};
 use gpsym::so3::super_fibonacci;

@@ -2,9 +2,9 @@
 //! shading, a checker texture, a noise background and depth and colour noise, and without the
 //! noise on a uniform background.
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{Criterion, criterion_group, criterion_main};
 use gpsym::mesh::Mesh;
-use gpsym::render::{render, Appearance, Background, Camera, RenderObject, RenderOptions};
+use gpsym::render::{Appearance, Background, Camera, RenderObject, RenderOptions, render};
 use nalgebra::{Rotation3, Vector3};
 use std::path::PathBuf;
 

@@ -5,8 +5,8 @@
 use std::hint::black_box;
 use std::time::Duration;
 
-use criterion::{criterion_group, criterion_main, Criterion};
-use gpsym::so3::{hopf_grid, super_fibonacci, Neighbours};
+use criterion::{Criterion, criterion_group, criterion_main};
+use gpsym::so3::{Neighbours, hopf_grid, super_fibonacci};
 
 fn sampling(c: &mut Criterion) {
     c.bench_function("super_fibonacci 2^20", |b| {

@@ -6,10 +6,10 @@
 use burn::module::Module;
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::prelude::*;
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use gpsym::gp::GpMetric;
 use gpsym::train::{
-    gather_prediction, synthetic_crop, Batch, LossKind, LossTargets, Sample, XyzNetConfig,
+    Batch, LossKind, LossTargets, Sample, XyzNetConfig, gather_prediction, synthetic_crop,
 };
 
 fn forward_full_size(c: &mut Criterion) {

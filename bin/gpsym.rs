@@ -1,13 +1,13 @@
 //! `gpsym`: the command-line interface (a thin layer over the library).
 
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use gpsym::batch::{Entry, ErrorEntry, Outcome};
-use gpsym::bop::{compare, ModelsInfo};
+use gpsym::bop::{ModelsInfo, compare};
 use gpsym::gp::{GpOptions, GpStyle};
-use gpsym::mesh::{scan_meshes, Mesh};
+use gpsym::mesh::{Mesh, scan_meshes};
 use gpsym::report::{Analysed, ReportOptions, Unit};
-use gpsym::stream::{stream_jsonl, JsonlSink, Shard, StreamSummary};
+use gpsym::stream::{JsonlSink, Shard, StreamSummary, stream_jsonl};
 use gpsym::symmetry::{AnalysisOptions, MAX_ORDER_LIMIT};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
@@ -330,14 +330,13 @@ const MAX_THREADS: usize = 256;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    if let Some(n) = cli.threads {
-        if let Err(e) = rayon::ThreadPoolBuilder::new()
+    if let Some(n) = cli.threads
+        && let Err(e) = rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build_global()
-        {
-            note(&format!("error: --threads {n}: {e}"));
-            return ExitCode::from(2);
-        }
+    {
+        note(&format!("error: --threads {n}: {e}"));
+        return ExitCode::from(2);
     }
     let result = match cli.command {
         Command::Analyze(a) => run_analyze(a),
@@ -445,7 +444,7 @@ fn repeat_arg(s: &str) -> std::result::Result<usize, String> {
 }
 
 fn run_synth(a: SynthArgs) -> Result<ExitCode> {
-    use gpsym::synth::{synthesize, SynthOptions};
+    use gpsym::synth::{SynthOptions, synthesize};
     let opts = SynthOptions {
         models_dir: a.models,
         obj_ids: a.objects,
@@ -539,7 +538,7 @@ impl PngPlan {
 
 fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
     use gpsym::validate::ValidationOptions;
-    use gpsym::validate::{check_sample_budget, check_sampling, LossKind, SampleSet};
+    use gpsym::validate::{LossKind, SampleSet, check_sample_budget, check_sampling};
     check_sample_budget(a.samples, a.neighbours)?;
     if a.show_rejected && !matches!(a.metric, LossArg::Certified) {
         bail!(
@@ -571,10 +570,10 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
         return validate_jsonl(&a, jsonl, &files, chosen, &opts);
     }
     let mut analysed = analyze_all(&files, &a.analysis, a.json.is_some(), a.fail_fast)?;
-    if files.len() == 1 {
-        if let Some(e) = gpsym::batch::first_error(&mut analysed) {
-            return Err(e.into());
-        }
+    if files.len() == 1
+        && let Some(e) = gpsym::batch::first_error(&mut analysed)
+    {
+        return Err(e.into());
     }
     // One sample set and descent graph for every object; no progress bar in --json mode.
     let set = SampleSet::new(opts.samples, opts.neighbours);
@@ -616,7 +615,7 @@ fn run_validate(a: ValidateArgs) -> Result<ExitCode> {
         let (v, rejected) = match validate_chosen(&an, chosen, &opts, &set) {
             Ok(v) => v,
             Err(e) if a.fail_fast => {
-                return Err(e).context(format!("validating {}", an.report.source))
+                return Err(e).context(format!("validating {}", an.report.source));
             }
             Err(e) => {
                 outcomes.push(Outcome {
@@ -1064,7 +1063,7 @@ fn bench_certificate(
     opts: &ReportOptions,
     pool: &rayon::ThreadPool,
 ) -> Result<()> {
-    use gpsym::validate::{certify, SampleSet, ValidationOptions};
+    use gpsym::validate::{SampleSet, ValidationOptions, certify};
     use std::time::Instant;
     let t = Instant::now();
     let set = pool.install(|| SampleSet::shared(100_000, 12));
@@ -1145,7 +1144,9 @@ fn finish_viz(recorders: Vec<gpsym::viz::Recorder>) -> Result<()> {
 #[cfg(not(feature = "rerun"))]
 fn open_viz(v: &VizArgs) -> Result<()> {
     if v.wanted() {
-        bail!("--rrd / --connect: gpsym was built without the `rerun` feature (rebuild with `cargo build --release --features rerun`)");
+        bail!(
+            "--rrd / --connect: gpsym was built without the `rerun` feature (rebuild with `cargo build --release --features rerun`)"
+        );
     }
     Ok(())
 }
@@ -1257,7 +1258,9 @@ impl BatchArgs {
 /// dataset-wide radius cannot come from the inputs then, it must be given.
 fn streaming_report_options(a: &AnalysisArgs) -> Result<ReportOptions> {
     if matches!(a.gp_style, StyleArg::Es6d) && a.gp_radius.is_none() {
-        bail!("--jsonl with --gp-style es6d needs --gp-radius: the dataset-wide radius (mean half-diagonal over all inputs) cannot be computed while streaming one mesh at a time");
+        bail!(
+            "--jsonl with --gp-style es6d needs --gp-radius: the dataset-wide radius (mean half-diagonal over all inputs) cannot be computed while streaming one mesh at a time"
+        );
     }
     Ok(report_options(a, &[]))
 }
@@ -1289,10 +1292,8 @@ fn analyze_all(
     let pb = progress(files.len() * 2, quiet, "analyze");
     let tick = || pb.inc(1);
     let mut loaded = gpsym::batch::load_all(files, &tick);
-    if fail_fast {
-        if let Some(e) = gpsym::batch::first_error(&mut loaded) {
-            return Err(e.into());
-        }
+    if fail_fast && let Some(e) = gpsym::batch::first_error(&mut loaded) {
+        return Err(e.into());
     }
     let meshes: Vec<Mesh> = loaded
         .iter()
@@ -1301,10 +1302,8 @@ fn analyze_all(
     let opts = report_options(args, &meshes);
     let mut out = gpsym::batch::analyze_loaded(loaded, &opts, &tick);
     pb.finish_and_clear();
-    if fail_fast {
-        if let Some(e) = gpsym::batch::first_error(&mut out) {
-            return Err(e.into());
-        }
+    if fail_fast && let Some(e) = gpsym::batch::first_error(&mut out) {
+        return Err(e.into());
     }
     Ok(out)
 }

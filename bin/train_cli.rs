@@ -158,10 +158,10 @@ mod imp {
 #[cfg(feature = "train")]
 mod imp {
     use super::*;
-    use anyhow::{anyhow, bail, Context};
+    use anyhow::{Context, anyhow, bail};
     use gpsym::train::{
-        evaluate, predict as run_predict, train as run_train, BackendKind, LossKind, MetricsLine,
-        ObjectSet, RunDir, TrainConfig, TrainObserver,
+        BackendKind, LossKind, MetricsLine, ObjectSet, RunDir, TrainConfig, TrainObserver,
+        evaluate, predict as run_predict, train as run_train,
     };
     use indicatif::{ProgressBar, ProgressStyle};
     use std::io::IsTerminal;

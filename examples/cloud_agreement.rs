@@ -9,8 +9,8 @@
 //! `--noise-rel` is σ in units of each mesh's diameter; the cloud of the i-th mesh (sorted by
 //! path) is drawn with seed S + i (default 77).
 
-use gpsym::mesh::{find_meshes, perturb, Mesh};
-use gpsym::report::{analyze_mesh, Analysed, ReportOptions, Unit};
+use gpsym::mesh::{Mesh, find_meshes, perturb};
+use gpsym::report::{Analysed, ReportOptions, Unit, analyze_mesh};
 use std::path::PathBuf;
 
 fn arg_after(args: &[String], flag: &str) -> Option<String> {

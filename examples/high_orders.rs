@@ -7,10 +7,10 @@
 //! Gaussian vertex noise of 0.3 % of the diameter) or `cloud` (a 30 000-point cloud with
 //! 0.1 % of the diameter of noise).
 
+use gpsym::mesh::Mesh;
 use gpsym::mesh::families::{high_order_objects, vase};
 use gpsym::mesh::perturb::{point_cloud, posed, subdivided, with_vertex_noise};
-use gpsym::mesh::Mesh;
-use gpsym::symmetry::{analyze, AnalysisOptions};
+use gpsym::symmetry::{AnalysisOptions, analyze};
 
 fn arg(name: &str, default: u32) -> u32 {
     let args: Vec<String> = std::env::args().collect();

@@ -22,10 +22,10 @@
 //! other levels (0.4 mm noise, 30k and 200k clouds, noise in % of the diameter, inches with
 //! noise), meant for other seeds. Data: `$GPSYM_SHARED` or `../shared` (as the tests).
 
-use gpsym::bop::{compare, object_id, ModelsInfo};
+use gpsym::bop::{ModelsInfo, compare, object_id};
 use gpsym::mesh::perturb::{self, Perturbation};
-use gpsym::mesh::{find_meshes, Mesh};
-use gpsym::report::{analyze_mesh, ReportOptions, Unit};
+use gpsym::mesh::{Mesh, find_meshes};
+use gpsym::report::{ReportOptions, Unit, analyze_mesh};
 use nalgebra::Isometry3;
 use rayon::prelude::*;
 use std::path::PathBuf;

@@ -19,6 +19,18 @@ fn main() {
         let n: f64 = a[i + 3].parse().unwrap();
         let r = UnitQuaternion::from_axis_angle(&ax, std::f64::consts::TAU / n);
         let s = t.stats(&r, &Vector3::zeros());
-        println!("{:?} n={n}: med {:.4} ({:.2}x) w1 {:.3} w4 {:.3} mod {:.3} mean {:.4} far8 {:.3} far6 {:.3} slip {:?}", ax.as_ref(), s.median, s.median / t.noise_floor, s.within_1pct, s.within_4pct, s.within_4pct - s.within_1pct, s.mean, 1.0 - s.within(0.08), 1.0 - s.within(0.095), t.slip_share(&ax, &Vector3::zeros(), 5f64.to_radians()));
+        println!(
+            "{:?} n={n}: med {:.4} ({:.2}x) w1 {:.3} w4 {:.3} mod {:.3} mean {:.4} far8 {:.3} far6 {:.3} slip {:?}",
+            ax.as_ref(),
+            s.median,
+            s.median / t.noise_floor,
+            s.within_1pct,
+            s.within_4pct,
+            s.within_4pct - s.within_1pct,
+            s.mean,
+            1.0 - s.within(0.08),
+            1.0 - s.within(0.095),
+            t.slip_share(&ax, &Vector3::zeros(), 5f64.to_radians())
+        );
     }
 }

@@ -7,7 +7,7 @@
 
 use anyhow::{Context, Result};
 use gpsym::mesh::families::study_objects;
-use gpsym::validate::{study_row, SampleSet, StudyRow, ValidationOptions};
+use gpsym::validate::{SampleSet, StudyRow, ValidationOptions, study_row};
 use std::collections::BTreeMap;
 
 fn main() -> Result<()> {
@@ -116,7 +116,9 @@ fn print_table(rows: &[StudyRow]) {
     for r in rows {
         fam.entry(r.family.as_str()).or_default().push(r);
     }
-    println!("| family | objects | category as built | ES6D GP: objects failing (wrong minima) | paper GP | default: objects failing (wrong minima) | default metric |");
+    println!(
+        "| family | objects | category as built | ES6D GP: objects failing (wrong minima) | paper GP | default: objects failing (wrong minima) | default metric |"
+    );
     println!("|---|---|---|---|---|---|---|");
     let cell = |rs: &[&StudyRow], f: &dyn Fn(&StudyRow) -> usize| {
         let bad = rs.iter().filter(|r| f(r) > 0).count();

@@ -6,7 +6,7 @@
 //! [`first_error`] (`--fail-fast`), [`failure_summary`].
 
 use crate::mesh::Mesh;
-use crate::report::{analyze_mesh, Analysed, ReportOptions};
+use crate::report::{Analysed, ReportOptions, analyze_mesh};
 use crate::{Error, Result};
 use rayon::prelude::*;
 use serde::Serialize;

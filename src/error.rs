@@ -38,7 +38,9 @@ pub enum MeshProblem {
     },
     /// A vertex coordinate is too large for the analysis, which squares lengths (and sums the
     /// squares): beyond [`MAX_COORDINATE`](crate::mesh::MAX_COORDINATE) they could overflow.
-    #[error("vertex {vertex} has a coordinate of magnitude {value:e}, above the limit 1e100 (gpsym squares and sums lengths, which would overflow f64; rescale the model)")]
+    #[error(
+        "vertex {vertex} has a coordinate of magnitude {value:e}, above the limit 1e100 (gpsym squares and sums lengths, which would overflow f64; rescale the model)"
+    )]
     CoordinateTooLarge {
         /// 0-based vertex index.
         vertex: usize,
@@ -47,7 +49,9 @@ pub enum MeshProblem {
     },
     /// An OBJ face refers to a vertex that does not exist; `index` is the file's own (1-based,
     /// or negative = relative) index.
-    #[error("line {line}: face {face} refers to vertex {index}, but there are only {n_vertices} vertices (OBJ counts from 1)")]
+    #[error(
+        "line {line}: face {face} refers to vertex {index}, but there are only {n_vertices} vertices (OBJ counts from 1)"
+    )]
     ObjFaceIndexOutOfRange {
         /// 1-based line number.
         line: usize,

@@ -1,12 +1,12 @@
 //! The JSON report of `gpsym analyze` (a contract; see docs/report-schema.md) and the per-file
 //! driver that produces it.
 
+use crate::Result;
 use crate::gp::{GpOptions, GroupedPrimitives};
 use crate::mesh::Mesh;
 use crate::symmetry::{
-    analyze, AnalysisOptions, Category, CriterionCheck, RotationEvidence, SymmetryAnalysis,
+    AnalysisOptions, Category, CriterionCheck, RotationEvidence, SymmetryAnalysis, analyze,
 };
-use crate::Result;
 use nalgebra::{Matrix3, UnitQuaternion};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -69,11 +69,7 @@ impl Unit {
     /// 1 cm – 2 m, so a diameter above 5 reads as millimetres. Used for the report's lengths
     /// only (`unit_guessed: true`), never for a tolerance.
     pub fn guess(diameter: f64) -> Unit {
-        if diameter > 5.0 {
-            Unit::Mm
-        } else {
-            Unit::M
-        }
+        if diameter > 5.0 { Unit::Mm } else { Unit::M }
     }
 }
 

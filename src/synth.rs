@@ -13,10 +13,10 @@
 //! [`crate::bop::scene`]), `DIR/camera.json` (BOP's camera file) and `DIR/synth_info.json`
 //! (options and the model file of every object id).
 
-use crate::bop::scene::{model_paths, SceneImage, SceneObject, SceneWriter};
-use crate::mesh::shapes::cuboid;
+use crate::bop::scene::{SceneImage, SceneObject, SceneWriter, model_paths};
 use crate::mesh::Mesh;
-use crate::render::{render, silhouette, Appearance, Camera, RenderObject, RenderOptions};
+use crate::mesh::shapes::cuboid;
+use crate::render::{Appearance, Camera, RenderObject, RenderOptions, render, silhouette};
 use crate::report::Unit;
 use crate::{Error, Result};
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
@@ -376,13 +376,13 @@ pub fn synthesize(
     on_image: &(dyn Fn() + Sync),
 ) -> Result<SynthSummary> {
     opts.validate()?;
-    if let Ok(mut entries) = std::fs::read_dir(out_dir) {
-        if entries.next().is_some() {
-            return Err(Error::InvalidOption(format!(
-                "{}: output folder is not empty (synth writes a new dataset)",
-                out_dir.display()
-            )));
-        }
+    if let Ok(mut entries) = std::fs::read_dir(out_dir)
+        && entries.next().is_some()
+    {
+        return Err(Error::InvalidOption(format!(
+            "{}: output folder is not empty (synth writes a new dataset)",
+            out_dir.display()
+        )));
     }
     let paths = model_paths(&opts.models_dir)?;
     let mut ids: Vec<u32> = opts.obj_ids.clone();

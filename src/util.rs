@@ -60,7 +60,7 @@ fn target_of(path: &Path) -> Result<Target> {
                 std::io::ErrorKind::NotFound | std::io::ErrorKind::NotADirectory
             ) =>
         {
-            return Ok(Target::Replace(path.to_path_buf()))
+            return Ok(Target::Replace(path.to_path_buf()));
         }
         Err(e) => return Err(write_error(path, e.to_string())),
     };
@@ -70,7 +70,7 @@ fn target_of(path: &Path) -> Result<Target> {
             return Err(write_error(
                 path,
                 "a symlink to a file that does not exist (gpsym writes through symlinks only to existing files)",
-            ))
+            ));
         }
         Err(e) => return Err(write_error(path, e.to_string())),
     };
@@ -87,7 +87,9 @@ fn target_of(path: &Path) -> Result<Target> {
         SpecialKind::WriteThrough => Ok(Target::WriteThrough),
         SpecialKind::Refused(what) => Err(write_error(
             path,
-            format!("{what}; gpsym writes only to regular files, character devices (/dev/null) and FIFOs"),
+            format!(
+                "{what}; gpsym writes only to regular files, character devices (/dev/null) and FIFOs"
+            ),
         )),
     }
 }
@@ -141,7 +143,7 @@ pub fn ensure_parent_dir(dir: &Path) -> Result<()> {
                         "{} is a file, not a directory, so nothing can be created under it",
                         ancestor.display()
                     ),
-                ))
+                ));
             }
             Err(_) => continue,
         }

@@ -12,13 +12,13 @@
 
 use crate::gp::{GpMetric, GroupedPrimitives};
 use crate::landscape::{
-    validate_landscape, Landscape, ReportMeta, ValidateOptions, ValidateReport,
+    Landscape, ReportMeta, ValidateOptions, ValidateReport, validate_landscape,
 };
 use crate::report::Analysed;
-use crate::so3::{covering_radius_deg, super_fibonacci, Neighbours};
+use crate::so3::{Neighbours, covering_radius_deg, super_fibonacci};
 use crate::symmetry::Category;
 use crate::symmetry::SymmetrySet;
-use crate::{metric, Error, Result};
+use crate::{Error, Result, metric};
 use nalgebra::{Point3, Unit, UnitQuaternion, Vector3};
 use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Instant;
@@ -493,11 +493,10 @@ pub fn sweeps(
             if matches!(
                 analysed.symmetry.category,
                 Category::Continuous | Category::Discrete
-            ) {
-                if let Some(a) = analysed.symmetry.axes.first() {
-                    let (p, _) = crate::symmetry::refine::perpendicular_basis(&a.axis);
-                    axes.push((format!("perpendicular axis {}", direction_label(&p)), p));
-                }
+            ) && let Some(a) = analysed.symmetry.axes.first()
+            {
+                let (p, _) = crate::symmetry::refine::perpendicular_basis(&a.axis);
+                axes.push((format!("perpendicular axis {}", direction_label(&p)), p));
             }
             axes
         };
@@ -580,14 +579,14 @@ pub fn check_sample_budget(samples: usize, neighbours: usize) -> Result<()> {
         )));
     }
     let need = samples as u64 * bytes_per_sample(neighbours);
-    if let Some(available) = crate::util::available_memory_bytes() {
-        if need > available {
-            return Err(Error::InvalidOption(format!(
-                "--samples {samples} needs about {:.1} GB, but only {:.1} GB of memory is available",
-                need as f64 / 1e9,
-                available as f64 / 1e9
-            )));
-        }
+    if let Some(available) = crate::util::available_memory_bytes()
+        && need > available
+    {
+        return Err(Error::InvalidOption(format!(
+            "--samples {samples} needs about {:.1} GB, but only {:.1} GB of memory is available",
+            need as f64 / 1e9,
+            available as f64 / 1e9
+        )));
     }
     Ok(())
 }

@@ -7,7 +7,7 @@
 mod image_io;
 pub mod scene;
 
-pub use scene::{model_paths, BopDataset, Frame, GtRecord, ImageRecord, SceneWriter};
+pub use scene::{BopDataset, Frame, GtRecord, ImageRecord, SceneWriter, model_paths};
 
 use crate::report::{AnalyzeReport, BopContinuous};
 use crate::{Error, Result};
@@ -210,10 +210,10 @@ pub fn category_of(info: &ObjectInfo) -> u8 {
     }
     let mut lines: Vec<Vector3<f64>> = Vec::new();
     for q in &disc {
-        if let Some(a) = q.axis() {
-            if lines.iter().all(|l| l.dot(&a).abs() < 0.996) {
-                lines.push(a.into_inner());
-            }
+        if let Some(a) = q.axis()
+            && lines.iter().all(|l| l.dot(&a).abs() < 0.996)
+        {
+            lines.push(a.into_inner());
         }
     }
     match lines.len() {

@@ -353,7 +353,7 @@ fn load_mask_file(path: &Path) -> Result<Vec<bool>> {
 /// BOP box `[x, y, w, h]` of a mask, `[-1, -1, -1, -1]` when empty.
 pub fn mask_bbox(mask: &[bool], width: usize) -> [i32; 4] {
     let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0usize, 0usize);
-    for (k, _) in mask.iter().enumerate().filter(|(_, &m)| m) {
+    for (k, _) in mask.iter().enumerate().filter(|&(_, &m)| m) {
         let (x, y) = (k % width, k / width);
         x0 = x0.min(x);
         y0 = y0.min(y);
@@ -475,7 +475,7 @@ impl SceneWriter {
                 .mask
                 .iter()
                 .zip(image.depth_raw)
-                .filter(|(&m, &d)| m && d > 0)
+                .filter(|&(&m, &d)| m && d > 0)
                 .count();
             let px_count_visib = o.mask_visib.iter().filter(|&&m| m).count();
             infos.push(GtInfoJson {

@@ -11,10 +11,10 @@
 
 mod augment;
 
-pub use augment::{augment, AugmentOptions};
+pub use augment::{AugmentOptions, augment};
 
-use crate::bop::{BopDataset, Frame, GtRecord, ImageRecord};
 use crate::Result;
+use crate::bop::{BopDataset, Frame, GtRecord, ImageRecord};
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 use std::collections::BTreeMap;

@@ -1,9 +1,9 @@
 use super::*;
-use crate::bop::scene::{SceneImage, SceneObject};
 use crate::bop::SceneWriter;
-use crate::mesh::shapes::icosphere;
+use crate::bop::scene::{SceneImage, SceneObject};
 use crate::mesh::Mesh;
-use crate::render::{posed_triangles, render, Appearance, Camera, RenderObject, RenderOptions};
+use crate::mesh::shapes::icosphere;
+use crate::render::{Appearance, Camera, RenderObject, RenderOptions, posed_triangles, render};
 use approx::assert_relative_eq;
 use nalgebra::Point3;
 use proptest::prelude::*;

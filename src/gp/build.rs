@@ -108,11 +108,11 @@ impl GroupedPrimitives {
                 } else {
                     shape_base(&samples, &c, &e)
                 };
-                let gen = UnitQuaternion::from_axis_angle(&e, TAU / n as f64);
+                let generator = UnitQuaternion::from_axis_angle(&e, TAU / n as f64);
                 let mut aux = Vec::with_capacity(n as usize);
                 let mut b = base.into_inner();
                 for _ in 0..n {
-                    b = gen * b;
+                    b = generator * b;
                     aux.push(b);
                 }
                 dirs.push(vec![e.into_inner()]);
@@ -279,9 +279,5 @@ fn shape_base(
 /// asymmetric GP does not depend on the sign an eigen-solver returns.
 fn skew_sign(samples: &[Point3<f64>], c: &Point3<f64>, a: &Vector3<f64>) -> Vector3<f64> {
     let m3: f64 = samples.iter().map(|p| (p - c).dot(a).powi(3)).sum();
-    if m3 < 0.0 {
-        -a
-    } else {
-        *a
-    }
+    if m3 < 0.0 { -a } else { *a }
 }

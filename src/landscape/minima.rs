@@ -8,8 +8,8 @@ use rand_pcg::Pcg64;
 
 use rayon::prelude::*;
 
-use super::descent::Descent;
 use super::Landscape;
+use super::descent::Descent;
 use crate::so3::Neighbours;
 
 /// How terminal samples are merged and refined.
@@ -211,11 +211,7 @@ pub fn find_minima(
             .get(i as usize)
             .copied()
             .unwrap_or(f64::INFINITY);
-        if v.is_nan() {
-            f64::INFINITY
-        } else {
-            v
-        }
+        if v.is_nan() { f64::INFINITY } else { v }
     };
     // Escape stage: a terminal with a lower sample within the escape radius continues from
     // there (to that sample's terminal), until no terminal can escape.
@@ -544,11 +540,7 @@ fn plateau_exit(
             .get(i as usize)
             .copied()
             .unwrap_or(f64::NAN);
-        if v.is_nan() {
-            f64::INFINITY
-        } else {
-            v
-        }
+        if v.is_nan() { f64::INFINITY } else { v }
     };
     let vt = value(t);
     if !vt.is_finite() || (t as usize) >= n {
@@ -583,11 +575,7 @@ fn plateau_exit(
     // The lowest plateau sample may itself descend further; its terminal is lower than `t`
     // or equal to it in value with a smaller index, so hop chains strictly decrease.
     let end = descent.terminal.get(best.1 as usize).copied().unwrap_or(t);
-    if (value(end), end) < (vt, t) {
-        end
-    } else {
-        t
-    }
+    if (value(end), end) < (vt, t) { end } else { t }
 }
 
 /// Most samples one escape search visits.

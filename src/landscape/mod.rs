@@ -34,11 +34,11 @@ mod report;
 mod tests;
 
 pub use descent::Descent;
-pub use minima::{confirm_minima, find_minima, refine_minima, MinimaOptions, Minimum};
-pub use polish::{polish_minima, PolishOptions};
+pub use minima::{MinimaOptions, Minimum, confirm_minima, find_minima, refine_minima};
+pub use polish::{PolishOptions, polish_minima};
 pub use report::{
-    validate, validate_landscape, MinimumKind, MinimumRecord, MissedSymmetry, ReportMeta,
-    ValidateOptions, ValidateReport,
+    MinimumKind, MinimumRecord, MissedSymmetry, ReportMeta, ValidateOptions, ValidateReport,
+    validate, validate_landscape,
 };
 
 use nalgebra::{Unit, UnitQuaternion, Vector3};

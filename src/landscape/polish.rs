@@ -97,11 +97,7 @@ fn orthogonal(u: &Vector3<f64>) -> Vector3<f64> {
     };
     let t = a - u * u.dot(&a);
     let n = t.norm();
-    if n > 0.0 {
-        t / n
-    } else {
-        Vector3::z()
-    }
+    if n > 0.0 { t / n } else { Vector3::z() }
 }
 
 /// Directions of the pattern search on S² (a star around the current direction).

@@ -6,11 +6,11 @@ use std::time::Instant;
 use nalgebra::{Unit, UnitQuaternion, Vector3};
 use serde::Serialize;
 
-use super::descent::Descent;
-use super::minima::{confirm_minima, find_minima, merge_close, MinimaOptions, Minimum};
-use super::polish::{polish_minima, PolishOptions};
 use super::Landscape;
-use crate::so3::{geodesic_angle, rotation_vector, Neighbours};
+use super::descent::Descent;
+use super::minima::{MinimaOptions, Minimum, confirm_minima, find_minima, merge_close};
+use super::polish::{PolishOptions, polish_minima};
+use crate::so3::{Neighbours, geodesic_angle, rotation_vector};
 use crate::symmetry::SymmetrySet;
 use crate::{Error, Result};
 
@@ -585,11 +585,7 @@ pub fn validate_landscape(
         .iter()
         .map(|r| {
             let slack = if r.refined { 1.0 } else { cov_deg };
-            if r.angle_deg >= 180.0 - slack {
-                2
-            } else {
-                1
-            }
+            if r.angle_deg >= 180.0 - slack { 2 } else { 1 }
         })
         .sum();
     timings.insert("total".to_string(), ms(t_total));

@@ -8,7 +8,7 @@ use rayon::prelude::*;
 
 use super::*;
 use crate::gp::{GpMetric, GroupedPrimitives};
-use crate::so3::{covering_radius_deg, geodesic_angle, super_fibonacci, Neighbours};
+use crate::so3::{Neighbours, covering_radius_deg, geodesic_angle, super_fibonacci};
 use crate::symmetry::SymmetrySet;
 
 /// A(M)GPD between the identity (ground truth) and each rotation about the origin, written
@@ -437,10 +437,11 @@ fn cylinder_gives_two_circles() {
     let r = run(&s, &gp, &set, 4);
     let info = summary(&r);
     assert_eq!(r.minima.len(), 2, "{info}");
-    assert!(r
-        .minima
-        .iter()
-        .all(|m| m.kind == MinimumKind::Circle && m.correct));
+    assert!(
+        r.minima
+            .iter()
+            .all(|m| m.kind == MinimumKind::Circle && m.correct)
+    );
     assert!(r.missed_symmetries.is_empty());
     assert!(r.valid);
 
@@ -606,8 +607,12 @@ fn cube_many_sizes() {
             let r = validate(&samples, &nb, gpd(&gp), &set, "t", 5, "AGPD", cov).expect("ok");
             println!(
                 "{name} k {k}: cov {cov:.2} points {} ball {} incorrect {} missed {} terminals {} timings {:?}",
-                r.point_minima, r.minima_in_ball, r.incorrect_minima, r.missed_symmetries.len(),
-                r.terminal_samples, r.timings_ms
+                r.point_minima,
+                r.minima_in_ball,
+                r.incorrect_minima,
+                r.missed_symmetries.len(),
+                r.terminal_samples,
+                r.timings_ms
             );
         }
     }

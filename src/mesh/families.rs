@@ -10,8 +10,8 @@
 //! and boxes come from [`shapes`](super::shapes). Sizes are tens of millimetres, so the unit
 //! guess reads them as mm.
 
-use super::shapes::{cuboid, icosphere, prism, pyramid};
 use super::Mesh;
+use super::shapes::{cuboid, icosphere, prism, pyramid};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use std::f64::consts::{PI, TAU};

@@ -6,8 +6,8 @@
 //! always a point cloud (no faces). Like the PLY reader it never panics and never allocates
 //! more than the file could hold.
 
-use super::ply::{clip, show, split_line_terminated, AsciiReader, Stop};
 use super::Mesh;
+use super::ply::{AsciiReader, Stop, clip, show, split_line_terminated};
 use crate::error::MeshProblem;
 use nalgebra::{Point3, Vector3};
 use std::path::PathBuf;
@@ -142,7 +142,7 @@ fn parse_header(bytes: &[u8]) -> Result<Header, MeshProblem> {
                             "binary_compressed PCD is not supported (re-save it as binary or \
                              ascii, e.g. with pcl_convert_pcd_ascii_binary)"
                                 .into(),
-                        ))
+                        ));
                     }
                     other => {
                         return Err(bad(
@@ -151,7 +151,7 @@ fn parse_header(bytes: &[u8]) -> Result<Header, MeshProblem> {
                                 "unknown DATA type '{}' (expected ascii or binary)",
                                 clip(other.unwrap_or_default())
                             ),
-                        ))
+                        ));
                     }
                 };
             }
@@ -235,7 +235,7 @@ fn parse_header(bytes: &[u8]) -> Result<Header, MeshProblem> {
             _ => {
                 return Err(MeshProblem::BadHeader(format!(
                     "more than one '{name}' field"
-                )))
+                )));
             }
         }
     }
@@ -263,14 +263,14 @@ fn parse_header(bytes: &[u8]) -> Result<Header, MeshProblem> {
         (Some(p), Some(wh)) if p != wh => {
             return Err(MeshProblem::BadHeader(format!(
                 "POINTS {p} does not match WIDTH * HEIGHT = {wh}"
-            )))
+            )));
         }
         (Some(p), _) => p,
         (None, Some(wh)) => wh,
         (None, None) => {
             return Err(MeshProblem::BadHeader(
                 "no POINTS or WIDTH line in the header".into(),
-            ))
+            ));
         }
     };
 

@@ -402,15 +402,18 @@ mod tests {
         assert!(c.is_point_cloud());
         assert_eq!(c.vertices.len(), 1000);
         // Every exact sample lies on a face of the cube.
-        assert!(c
-            .vertices
-            .iter()
-            .all(|p| (p.coords.amax() - 2.0).abs() < 1e-9));
+        assert!(
+            c.vertices
+                .iter()
+                .all(|p| (p.coords.amax() - 2.0).abs() < 1e-9)
+        );
         let noisy = point_cloud(&m, 1000, 0.05, 1).expect("cloud");
-        assert!(noisy
-            .vertices
-            .iter()
-            .any(|p| (p.coords.amax() - 2.0).abs() > 1e-3));
+        assert!(
+            noisy
+                .vertices
+                .iter()
+                .any(|p| (p.coords.amax() - 2.0).abs() > 1e-3)
+        );
         assert!(point_cloud(&c, 10, 0.0, 1).is_err());
         assert!(point_cloud(&m, 0, 0.0, 1).is_err());
     }

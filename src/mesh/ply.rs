@@ -163,7 +163,7 @@ fn parse_header(bytes: &[u8]) -> Result<Header, MeshProblem> {
                                  binary_big_endian)",
                                 clip(other.unwrap_or_default())
                             ),
-                        ))
+                        ));
                     }
                 });
             }
@@ -305,7 +305,7 @@ impl Layout {
                     Some(_) => {
                         return Err(bad(format!(
                             "vertex property '{name}' is a list, expected a scalar"
-                        )))
+                        )));
                     }
                     None => return Err(bad(format!("element vertex has no '{name}' property"))),
                 }
@@ -339,25 +339,25 @@ impl Layout {
                 }
             }
         }
-        if let Some(f) = face {
-            if let (Some(el), Some(r)) = (header.elements.get(f), roles.get_mut(f)) {
-                let found = el
-                    .props
-                    .iter()
-                    .enumerate()
-                    .find(|(_, p)| p.name == "vertex_indices" || p.name == "vertex_index");
-                match found {
-                    Some((i, p)) if matches!(p.kind, Kind::List { .. }) => set(r, i, Role::Indices),
-                    Some((_, p)) => {
-                        return Err(bad(format!("face property '{}' must be a list", p.name)))
-                    }
-                    None if el.count > 0 => {
-                        return Err(bad(
-                            "element face has no 'vertex_indices' list property".into()
-                        ))
-                    }
-                    None => {}
+        if let Some(f) = face
+            && let (Some(el), Some(r)) = (header.elements.get(f), roles.get_mut(f))
+        {
+            let found = el
+                .props
+                .iter()
+                .enumerate()
+                .find(|(_, p)| p.name == "vertex_indices" || p.name == "vertex_index");
+            match found {
+                Some((i, p)) if matches!(p.kind, Kind::List { .. }) => set(r, i, Role::Indices),
+                Some((_, p)) => {
+                    return Err(bad(format!("face property '{}' must be a list", p.name)));
                 }
+                None if el.count > 0 => {
+                    return Err(bad(
+                        "element face has no 'vertex_indices' list property".into()
+                    ));
+                }
+                None => {}
             }
         }
         Ok(Layout {
@@ -764,11 +764,12 @@ fn parse_float(token: &[u8]) -> Option<f64> {
         }
     }
     // At most 15 digits keeps the mantissa below 2^53, so it is exact.
-    if fast && (1..=15).contains(&digits) {
-        if let Some(&scale) = POW10.get(decimals) {
-            let v = mantissa as f64 / scale;
-            return Some(if negative { -v } else { v });
-        }
+    if fast
+        && (1..=15).contains(&digits)
+        && let Some(&scale) = POW10.get(decimals)
+    {
+        let v = mantissa as f64 / scale;
+        return Some(if negative { -v } else { v });
     }
     std::str::from_utf8(token).ok()?.parse().ok()
 }

@@ -27,8 +27,8 @@ mod points;
 
 pub use bop_symmetries::{bop_symmetry_transforms, discrete_symmetry_isometry, nearest_rotation};
 pub use gp::{agpd, agpd_batch, amgpd, amgpd_batch, mgpd, mgpd_batch, rotation_about};
-pub use group::{min_frobenius_sq_about_axis, GroupDistance, GSD_NAME};
+pub use group::{GSD_NAME, GroupDistance, min_frobenius_sq_about_axis};
 pub use points::{
-    add, add_batch, adds, adds_batch, adds_directed, mssd, mssd_batch, rotation_error_rad,
-    translation_error, ModelIndex,
+    ModelIndex, add, add_batch, adds, adds_batch, adds_directed, mssd, mssd_batch,
+    rotation_error_rad, translation_error,
 };

@@ -5,7 +5,7 @@ use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use nalgebra::{Isometry3, Point3, UnitQuaternion};
 use rayon::prelude::*;
 
-use super::gp::{rotation_block, LANES};
+use super::gp::{LANES, rotation_block};
 use super::nearest_grid::NearestGrid;
 
 /// Below this many point queries, [`adds_batch`] answers them with the k-d tree directly

@@ -23,7 +23,7 @@ mod validation;
 pub use colormap::viridis;
 pub use sweep::{plot_sweep, plot_sweep_labeled};
 pub use validation::{
-    expected_rotation_vectors, plot_validation, plot_validation_report, ValidationPlot,
+    ValidationPlot, expected_rotation_vectors, plot_validation, plot_validation_report,
 };
 
 use std::path::Path;

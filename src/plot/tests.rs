@@ -6,8 +6,8 @@ use nalgebra::{Point3, UnitQuaternion, Vector3};
 
 use super::*;
 use crate::gp::{GpMetric, GroupedPrimitives};
-use crate::landscape::{sweep, validate, Landscape};
-use crate::so3::{super_fibonacci, Neighbours};
+use crate::landscape::{Landscape, sweep, validate};
+use crate::so3::{Neighbours, super_fibonacci};
 use crate::symmetry::SymmetrySet;
 
 /// Checks the PNG signature and the IHDR size; returns the file length.

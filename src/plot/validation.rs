@@ -4,17 +4,17 @@ use std::f64::consts::PI;
 use std::path::Path;
 
 use nalgebra::{Point3, Unit, UnitQuaternion, Vector3};
+use plotters::coord::Shift;
 use plotters::coord::cartesian::Cartesian3d;
 use plotters::coord::types::RangedCoordf64;
-use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::{render_png, viridis, DrawResult};
+use super::{DrawResult, render_png, viridis};
+use crate::Result;
 use crate::gp::{GpMetric, GroupedPrimitives};
 use crate::landscape::{Landscape, MinimumKind, MinimumRecord, ValidateReport};
 use crate::so3::rotation_vector;
 use crate::symmetry::SymmetrySet;
-use crate::Result;
 
 /// Figure size (pixels).
 const SIZE: (u32, u32) = (1800, 600);

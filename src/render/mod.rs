@@ -160,11 +160,7 @@ impl Appearance {
             Appearance::Checker { a, b, cell_mm } => {
                 let s = cell_mm.max(1e-6);
                 let k: i64 = (0..3).map(|i| (p_model_mm[i] / s).floor() as i64).sum();
-                if k.rem_euclid(2) == 0 {
-                    a
-                } else {
-                    b
-                }
+                if k.rem_euclid(2) == 0 { a } else { b }
             }
             Appearance::Stripes {
                 a,
@@ -174,11 +170,7 @@ impl Appearance {
             } => {
                 let s = period_mm.max(1e-6);
                 let x = p_model_mm[axis.min(2)] / s;
-                if x - x.floor() < 0.5 {
-                    a
-                } else {
-                    b
-                }
+                if x - x.floor() < 0.5 { a } else { b }
             }
         }
     }

@@ -22,11 +22,11 @@ mod rotation;
 mod sampling;
 mod sphere;
 
-pub use covering::{covering_radius_deg, covering_radius_lower_bound_deg, COVERING_THICKNESS_R3};
-pub use healpix::{healpix_centres, HealpixOrdering};
+pub use covering::{COVERING_THICKNESS_R3, covering_radius_deg, covering_radius_lower_bound_deg};
+pub use healpix::{HealpixOrdering, healpix_centres};
 pub use neighbours::Neighbours;
 pub use rotation::{from_rotation_vector, geodesic_angle, rotation_vector};
 pub use sampling::{
-    hopf_grid, hopf_grid_len, super_fibonacci, SUPER_FIBONACCI_PHI, SUPER_FIBONACCI_PSI,
+    SUPER_FIBONACCI_PHI, SUPER_FIBONACCI_PSI, hopf_grid, hopf_grid_len, super_fibonacci,
 };
 pub use sphere::fibonacci_sphere;

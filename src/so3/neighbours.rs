@@ -3,7 +3,7 @@
 use nalgebra::UnitQuaternion;
 use rayon::prelude::*;
 
-use super::kdtree::{dist2, KdTree};
+use super::kdtree::{KdTree, dist2};
 use super::rotation::canonical_coords;
 
 /// Extra candidates fetched beyond k + 1, so that near-ties at the k-th place can be ordered

@@ -14,7 +14,7 @@
 use super::criteria::{FailureWatch, SymmetryCriteria, WATCH_EVERY};
 use super::explain::RotationEvidence;
 use super::refine::AxisLine;
-use super::test::{stats_of, SymmetryTest, TestStats};
+use super::test::{SymmetryTest, TestStats, stats_of};
 use super::{Category, SymmetrySet};
 use crate::mesh::Mesh;
 use crate::{Error, Result};
@@ -40,11 +40,7 @@ fn spacing_floor(p95: f64, point_cloud: bool) -> f64 {
         return if p95 > 0.01 { p95 } else { 0.0 };
     }
     let raised = p95.max((FACTOR * p95).min(MAX_RAISED));
-    if raised > 0.01 {
-        raised
-    } else {
-        0.0
-    }
+    if raised > 0.01 { raised } else { 0.0 }
 }
 
 /// The default [`AnalysisOptions::max_order`].
@@ -330,12 +326,12 @@ fn tolerance_floor(opts: &AnalysisOptions, diameter: f64, surface_noise: f64) ->
         (Some(_), Some(_)) => {
             return Err(Error::InvalidOption(
                 "abs_floor_mm must be ≥ 0 and mm_per_unit > 0, both finite".into(),
-            ))
+            ));
         }
         (Some(_), None) => {
             return Err(Error::InvalidOption(
                 "an absolute tolerance in mm needs the mesh unit (--unit)".into(),
-            ))
+            ));
         }
     };
     Ok(rel.max(k * surface_noise).max(abs))

@@ -5,7 +5,7 @@
 //! Entry points: [`Ctx::assemble`], [`close_group`] and [`close_group_by`] (public), and
 //! [`canonical`], the sign convention of an axis line.
 
-use super::analysis::{Ctx, Detection, SymmetryAnalysis, SymmetryAxis, DEFAULT_MAX_ORDER};
+use super::analysis::{Ctx, DEFAULT_MAX_ORDER, Detection, SymmetryAnalysis, SymmetryAxis};
 use super::refine::AxisLine;
 use super::{Category, SymmetrySet};
 use crate::mesh::Mesh;

@@ -5,7 +5,7 @@
 //! Entry points: [`Ctx::axis_evidence`] and [`Ctx::near_symmetries`] (with [`RejectedSeed`], the
 //! seeds [`Ctx::search`] gave up on).
 
-use super::analysis::{Ctx, SymmetryAnalysis, SymmetryAxis, REFINE_CAP};
+use super::analysis::{Ctx, REFINE_CAP, SymmetryAnalysis, SymmetryAxis};
 use super::explain::{CriterionCheck, RotationEvidence};
 use nalgebra::{Point3, Unit, UnitQuaternion, Vector3};
 use rayon::prelude::*;

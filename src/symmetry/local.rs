@@ -29,10 +29,10 @@ fn neighbours(
     let as_vec = |p: &[f32; 3]| Vector3::new(p[0] as f64, p[1] as f64, p[2] as f64);
     let r2 = (radius * radius) as f32;
     tree.visit_within(&qa, r2, |pos, d2| {
-        if d2 > 1e-14 {
-            if let Some(p) = pts.get(pos) {
-                out.push(as_vec(p));
-            }
+        if d2 > 1e-14
+            && let Some(p) = pts.get(pos)
+        {
+            out.push(as_vec(p));
         }
     });
     if out.len() < MIN_NEIGHBOURS {

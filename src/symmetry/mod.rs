@@ -37,8 +37,8 @@ mod set;
 pub mod test;
 
 pub use analysis::{
-    analysis_floor, analyze, AnalysisOptions, SymmetryAnalysis, SymmetryAxis, DEFAULT_MAX_ORDER,
-    MAX_ORDER_LIMIT,
+    AnalysisOptions, DEFAULT_MAX_ORDER, MAX_ORDER_LIMIT, SymmetryAnalysis, SymmetryAxis,
+    analysis_floor, analyze,
 };
 pub use category::Category;
 pub use closure::{close_group, close_group_by};

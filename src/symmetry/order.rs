@@ -6,7 +6,7 @@
 
 use super::analysis::{Ctx, Detection, REFINE_CAP, REFINE_PROBES};
 use super::closure::canonical;
-use super::refine::{refine_line, AxisLine};
+use super::refine::{AxisLine, refine_line};
 use super::search::large_turns;
 use super::test::TestStats;
 use rayon::prelude::*;
@@ -206,9 +206,5 @@ impl Ctx<'_> {
 }
 
 fn gcd(a: u32, b: u32) -> u32 {
-    if b == 0 {
-        a
-    } else {
-        gcd(b, a % b)
-    }
+    if b == 0 { a } else { gcd(b, a % b) }
 }

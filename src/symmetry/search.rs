@@ -10,7 +10,7 @@
 use super::analysis::{Ctx, Detection, REFINE_CAP, REFINE_PROBES};
 use super::closure::canonical;
 use super::evidence::RejectedSeed;
-use super::refine::{line_score, perpendicular_basis, refine_line, AxisLine};
+use super::refine::{AxisLine, line_score, perpendicular_basis, refine_line};
 use nalgebra::{Unit, UnitQuaternion, Vector3};
 use rayon::prelude::*;
 use std::f64::consts::{PI, TAU};
@@ -236,32 +236,31 @@ impl Ctx<'_> {
             (false, true) => Some(inertia.axes[0]),
             _ => None,
         };
-        if let Some(e) = unique {
-            if seeds
+        if let Some(e) = unique
+            && seeds
                 .iter()
                 .all(|s| s.0.dot(&e).abs() < (8f64).to_radians().cos())
-            {
-                let line = AxisLine {
-                    dir: e,
-                    offset: Vector3::zeros(),
-                };
-                let best = (2..=self.opts.max_order)
-                    .map(|n| {
-                        (
-                            self.test.truncated_mean(
-                                &Self::rot(&line, TAU / n as f64),
-                                &line.offset,
-                                SCREEN_PROBES,
-                                SCREEN_CAP,
-                                self.screen_max,
-                            ),
-                            n,
-                        )
-                    })
-                    .fold((f64::INFINITY, 2), |a, b| if b.0 < a.0 { b } else { a });
-                if best.0 < self.screen_max {
-                    seeds.insert(0, (e, best.1));
-                }
+        {
+            let line = AxisLine {
+                dir: e,
+                offset: Vector3::zeros(),
+            };
+            let best = (2..=self.opts.max_order)
+                .map(|n| {
+                    (
+                        self.test.truncated_mean(
+                            &Self::rot(&line, TAU / n as f64),
+                            &line.offset,
+                            SCREEN_PROBES,
+                            SCREEN_CAP,
+                            self.screen_max,
+                        ),
+                        n,
+                    )
+                })
+                .fold((f64::INFINITY, 2), |a, b| if b.0 < a.0 { b } else { a });
+            if best.0 < self.screen_max {
+                seeds.insert(0, (e, best.1));
             }
         }
         seeds
@@ -375,20 +374,26 @@ impl Ctx<'_> {
             Some(d) if !d.provisional => Some(self.refine_on_large_turns(d, &angle_set)),
             moved => provisional
                 .or(moved)
-                .or_else(|| self.refine_jointly(line, &angle_set))
-                .or_else(|| self.refine_by_icp(line, &angle_set)),
+                .or_else(|| self.last_tries(line, &angle_set)),
         }
     }
 
-    /// A last try for a line that moving did not make pass but that lands nearly well enough
-    /// (its score within 1.5 × the refined bound): direction and position refined together,
-    /// then the order decided. The alternation of direction and offset refinements stalls on a
-    /// tilted line off the centroid (T-LESS obj 12 with vertex noise: 0.6° and 0.5 % d).
-    fn refine_jointly(&self, line: AxisLine, angles: &[f64]) -> Option<Detection> {
+    /// The last tries for a line that moving did not make pass but that lands nearly well
+    /// enough (its score within 1.5 × the refined bound): [`refine_jointly`](Self::refine_jointly),
+    /// then [`refine_by_icp`](Self::refine_by_icp).
+    fn last_tries(&self, line: AxisLine, angles: &[f64]) -> Option<Detection> {
         let score = line_score(self.test, &line, angles, REFINE_PROBES, REFINE_CAP);
         if score > 1.5 * self.refined_max {
             return None;
         }
+        self.refine_jointly(line, angles)
+            .or_else(|| self.refine_by_icp(line, angles))
+    }
+
+    /// Direction and position refined together, then the order decided. The alternation of
+    /// direction and offset refinements stalls on a tilted line off the centroid (T-LESS obj 12
+    /// with vertex noise: 0.6° and 0.5 % d).
+    fn refine_jointly(&self, line: AxisLine, angles: &[f64]) -> Option<Detection> {
         let (joint, _) = refine_line(
             self.test,
             line,
@@ -407,8 +412,7 @@ impl Ctx<'_> {
             .map(|d| self.refine_on_large_turns(d, angles))
     }
 
-    /// The last try, for the same nearly-passing lines as [`refine_jointly`](Self::refine_jointly):
-    /// ICP on the whole line ([`SymmetryTest::line_step`]) on the large angles, then the order
+    /// The last try, after [`refine_jointly`](Self::refine_jointly): ICP on the whole line ([`SymmetryTest::line_step`]) on the large angles, then the order
     /// decided. Nelder–Mead on the truncated mean follows a valley of tilted lines through the
     /// wrong point when the centroid is off the axis (a point cloud's centroid is its surface's:
     /// T-LESS obj 12's 20 000-point cloud, 1.4 % d and 3° off). Only about a surface's
@@ -417,10 +421,6 @@ impl Ctx<'_> {
     /// near-flip pass (T-LESS obj 21, seed 13: three rows lost).
     fn refine_by_icp(&self, mut line: AxisLine, angles: &[f64]) -> Option<Detection> {
         if !self.surface_centred {
-            return None;
-        }
-        let score = line_score(self.test, &line, angles, REFINE_PROBES, REFINE_CAP);
-        if score > 1.5 * self.refined_max {
             return None;
         }
         let angles_for_icp = large_angles_or_half_turn(angles);
@@ -604,11 +604,7 @@ impl Ctx<'_> {
 /// when there are none: what the ICP steps of `offset_steps` and `refine_by_icp` align on.
 fn large_angles_or_half_turn(angles: &[f64]) -> Vec<f64> {
     let big: Vec<f64> = angles.iter().copied().filter(|a| *a > 0.5).collect();
-    if big.is_empty() {
-        vec![PI]
-    } else {
-        big
-    }
+    if big.is_empty() { vec![PI] } else { big }
 }
 
 /// ICP iterations of `refine_by_icp` and its inlier radius (units of d).

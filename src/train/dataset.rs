@@ -7,10 +7,10 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use super::objects::ObjectSet;
 use super::Sample;
+use super::objects::ObjectSet;
 use crate::bop::BopDataset;
-use crate::data::{crops_for_image, load_crops, CropOptions};
+use crate::data::{CropOptions, crops_for_image, load_crops};
 use crate::error::{Error, Result};
 
 /// Usable crops and the count of skipped instances per reason.
@@ -42,11 +42,7 @@ pub fn default_r_n_m(objects: &ObjectSet) -> f64 {
         .iter()
         .map(|o| o.diameter_m)
         .fold(0.0, f64::max);
-    if max_d <= 0.2 {
-        0.10
-    } else {
-        0.15
-    }
+    if max_d <= 0.2 { 0.10 } else { 0.15 }
 }
 
 /// The crop options a run with `resolution` and `r_n_m` uses.

@@ -11,7 +11,7 @@ use burn::prelude::*;
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use serde::Serialize;
 
-use super::batch::{valid_output_pixels, Sample};
+use super::batch::{Sample, valid_output_pixels};
 use super::model::XyzNet;
 use super::objects::ObjectSet;
 use crate::metric::{add, adds_directed, amgpd};

@@ -252,10 +252,10 @@ pub fn pose_distance(
     t_gt: Tensor<2>,
 ) -> Tensor<2> {
     let kind = kind.for_targets(targets);
-    if kind == LossKind::Gsd {
-        if let Some(group) = &targets.group {
-            return gsd_distance(group, prediction, r_gt, t_gt);
-        }
+    if kind == LossKind::Gsd
+        && let Some(group) = &targets.group
+    {
+        return gsd_distance(group, prediction, r_gt, t_gt);
     }
     let [b, s, _] = prediction.quaternion.dims();
     let r_pred = quaternion_to_matrix(prediction.quaternion.clone());
@@ -291,7 +291,7 @@ pub fn pose_distance(
         LossKind::Adds => {
             let pred = pose_points(&targets.model_points, r_pred, t_pred); // [B, S, M, 3]
             let gt = pose_points(&targets.model_points, r_gt, t_gt); // [B, 1, M, 3]
-                                                                     // ES6D's direction: every predicted point to its nearest ground-truth point.
+            // ES6D's direction: every predicted point to its nearest ground-truth point.
             let diff = pred.unsqueeze_dim::<5>(3) - gt.unsqueeze_dim::<5>(2); // [B, S, M, M, 3]
             let d: Tensor<4> = norm_last(diff);
             d.min_dim(3).mean_dim(2).reshape([b, s])
@@ -318,7 +318,7 @@ fn gsd_distance(
     let [b, s, _] = prediction.quaternion.dims();
     let r_pred = quaternion_to_matrix(prediction.quaternion.clone()); // [B, S, 3, 3]
     let r_gt = r_gt.unsqueeze_dim::<4>(1).expand([b, s, 3, 3]); // [B, S, 3, 3]
-                                                                // The centre's displacement (Ṙc + ṫ) − (R̂c + t̂).
+    // The centre's displacement (Ṙc + ṫ) − (R̂c + t̂).
     let c = group.center.clone().expand([b, s, 3, 1]);
     let pred_c =
         r_pred.clone().matmul(c.clone()).reshape([b, s, 3]) + prediction.translation.clone();

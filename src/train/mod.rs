@@ -23,20 +23,20 @@ mod model;
 mod objects;
 mod training;
 
-pub use batch::{gather_prediction, synthetic_crop, valid_output_pixels, Batch, Sample};
+pub use batch::{Batch, Sample, gather_prediction, synthetic_crop, valid_output_pixels};
 pub use dataset::{
-    crop_options, default_r_n_m, load_one_sample, load_samples, object_ids, SampleSet,
+    SampleSet, crop_options, default_r_n_m, load_one_sample, load_samples, object_ids,
 };
 pub use eval::{
-    auc, distances, evaluate, ground_truth, predict, AucRow, EvalReport, PoseErrors, Prediction,
+    AucRow, EvalReport, PoseErrors, Prediction, auc, distances, evaluate, ground_truth, predict,
 };
 pub use loss::{
-    confidence_weighted, pose_distance, quaternion_to_matrix, GroupTargets, LossKind, LossTargets,
-    PosePrediction,
+    GroupTargets, LossKind, LossTargets, PosePrediction, confidence_weighted, pose_distance,
+    quaternion_to_matrix,
 };
-pub use model::{upsample_bilinear_2x, XyzNet, XyzNetConfig, XyzNetOutput};
+pub use model::{XyzNet, XyzNetConfig, XyzNetOutput, upsample_bilinear_2x};
 pub use objects::{ObjectModel, ObjectSet};
-pub use training::{train, MetricsLine, Quiet, RunDir, TrainConfig, TrainObserver, TrainSummary};
+pub use training::{MetricsLine, Quiet, RunDir, TrainConfig, TrainObserver, TrainSummary, train};
 
 pub use burn::tensor::Device;
 

@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
 use crate::gp::{GpMetric, GroupedPrimitives};
-use crate::report::{analyze_file, Analysed, Certificate, ReportOptions};
+use crate::report::{Analysed, Certificate, ReportOptions, analyze_file};
 use crate::train::LossKind;
 
 /// One object's loss and evaluation geometry in metres, model frame.

@@ -6,7 +6,7 @@ use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 
 use super::*;
-use crate::report::{analyze_file, ReportOptions};
+use crate::report::{ReportOptions, analyze_file};
 
 const R_N_M: f64 = 0.1;
 

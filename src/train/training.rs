@@ -16,15 +16,15 @@ use std::time::Instant;
 use burn::module::Module;
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::prelude::*;
-use rand::seq::SliceRandom;
 use rand::SeedableRng;
+use rand::seq::SliceRandom;
 use serde::{Deserialize, Serialize};
 
-use super::batch::{gather_prediction, Batch, Sample};
-use super::loss::{confidence_weighted, pose_distance, LossKind, LossTargets};
+use super::batch::{Batch, Sample, gather_prediction};
+use super::loss::{LossKind, LossTargets, confidence_weighted, pose_distance};
 use super::model::{XyzNet, XyzNetConfig};
 use super::objects::ObjectSet;
-use crate::data::{augment, AugmentOptions};
+use crate::data::{AugmentOptions, augment};
 use crate::error::{Error, Result};
 
 /// Every setting of a training run (saved as `config.json`).

@@ -10,8 +10,8 @@ use rerun::log::{Chunk, LogMsg};
 use rerun::{ComponentIdentifier, StoreKind};
 
 use super::*;
-use crate::report::{analyze_mesh, ReportOptions};
-use crate::validate::{sweeps, validate_object, LossKind, ValidationOptions};
+use crate::report::{ReportOptions, analyze_mesh};
+use crate::validate::{LossKind, ValidationOptions, sweeps, validate_object};
 
 const SAMPLES: usize = 4000;
 
@@ -228,9 +228,11 @@ fn minima_are_green_when_correct_and_red_when_not() {
         colors.iter().all(|c| *c == rgb(CORRECT_COLOR)),
         "{colors:?}"
     );
-    assert!(labels
-        .iter()
-        .all(|l| l.as_str().starts_with("correct point")));
+    assert!(
+        labels
+            .iter()
+            .all(|l| l.as_str().starts_with("correct point"))
+    );
 
     // The same report with its deepest minimum declared incorrect: exactly its points turn red.
     let mut forged = report.clone();
@@ -400,9 +402,11 @@ fn analysis_only_objects_get_no_landscape() {
     let (logged, _) = record(&[VizInput::from_analysed("p", &f.analysed)]);
     let paths = entity_paths(&logged.data);
     assert!(paths.contains("objects/p/object/mesh"));
-    assert!(!paths
-        .iter()
-        .any(|p| p.contains("landscape") || p.contains("sweeps")));
+    assert!(
+        !paths
+            .iter()
+            .any(|p| p.contains("landscape") || p.contains("sweeps"))
+    );
 }
 
 #[test]

@@ -1,9 +1,9 @@
 //! The analysis on generated shapes: the bundled toy assets, n-gon prisms (D_n) and pyramids
 //! (C_n), orientation independence.
 
-use gpsym::mesh::{shapes, Mesh};
-use gpsym::report::{analyze_mesh, ReportOptions};
-use gpsym::symmetry::{analyze, AnalysisOptions, Category};
+use gpsym::mesh::{Mesh, shapes};
+use gpsym::report::{ReportOptions, analyze_mesh};
+use gpsym::symmetry::{AnalysisOptions, Category, analyze};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use proptest::prelude::*;
 

@@ -129,10 +129,12 @@ fn killed_analyze_run_resumes_without_lost_or_duplicated_lines() {
             .is_some_and(|e| e.contains("broken.ply")),
         "{broken}"
     );
-    assert!(lines
-        .values()
-        .filter(|v| v.get("error").is_none())
-        .all(|v| v["category"].is_u64()));
+    assert!(
+        lines
+            .values()
+            .filter(|v| v.get("error").is_none())
+            .all(|v| v["category"].is_u64())
+    );
 }
 
 /// The shards' lines together are exactly the unsharded run's lines (timings aside).

@@ -7,10 +7,10 @@ use approx::assert_relative_eq;
 use gpsym::gp::{GpOptions, GroupedPrimitives};
 use gpsym::landscape::validate;
 use gpsym::mesh::shapes;
-use gpsym::metric::{mgpd_batch, GroupDistance};
-use gpsym::report::{analyze_mesh, ReportOptions};
+use gpsym::metric::{GroupDistance, mgpd_batch};
+use gpsym::report::{ReportOptions, analyze_mesh};
 use gpsym::symmetry::{AnalysisOptions, SymmetrySet};
-use gpsym::validate::{validate_object_on, LossKind, SampleSet, ValidationOptions};
+use gpsym::validate::{LossKind, SampleSet, ValidationOptions, validate_object_on};
 use nalgebra::UnitQuaternion;
 
 fn incorrect_minima(set: &SampleSet, gp: &GroupedPrimitives, sym: &SymmetrySet) -> usize {

@@ -5,7 +5,7 @@
 //!
 //! Cases per target: `GPSYM_FUZZ_CASES` (default 256, what CI runs).
 
-use gpsym::mesh::{shapes, Format, Mesh};
+use gpsym::mesh::{Format, Mesh, shapes};
 use proptest::prelude::*;
 use std::path::Path;
 

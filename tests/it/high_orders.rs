@@ -4,10 +4,10 @@
 //! the fixed "generic" angles 137.5°, 1 rad and 0.3 rad fall within 1–3 % of a period of
 //! some multiple of 2π/n (137.5° is 2.5° from 3·45°, and hid an 8-tooth gear).
 
-use gpsym::mesh::families::{high_order_objects, vase, BuiltGroup};
-use gpsym::mesh::perturb::{point_cloud, subdivided, with_vertex_noise};
 use gpsym::mesh::Mesh;
-use gpsym::symmetry::{analyze, AnalysisOptions};
+use gpsym::mesh::families::{BuiltGroup, high_order_objects, vase};
+use gpsym::mesh::perturb::{point_cloud, subdivided, with_vertex_noise};
+use gpsym::symmetry::{AnalysisOptions, analyze};
 
 /// The four high-order families at order `n`, named, with the group each is built with.
 fn named_objects(n: u32) -> Vec<(String, Mesh, BuiltGroup)> {

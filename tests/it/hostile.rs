@@ -3,8 +3,8 @@
 //! unbounded arguments, overflowing coordinates, batches with a bad file, `--max-order` below
 //! the object's orders. Each test is named after the bug it pins.
 
-use gpsym::mesh::{scan_meshes, shapes, Mesh};
-use gpsym::symmetry::{analyze, AnalysisOptions};
+use gpsym::mesh::{Mesh, scan_meshes, shapes};
+use gpsym::symmetry::{AnalysisOptions, analyze};
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -127,10 +127,12 @@ fn json_at_a_symlink_updates_its_target_and_keeps_the_link() {
         .arg(&link)
         .arg(asset("cube.ply")));
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(fs::symlink_metadata(&link)
-        .expect("link")
-        .file_type()
-        .is_symlink());
+    assert!(
+        fs::symlink_metadata(&link)
+            .expect("link")
+            .file_type()
+            .is_symlink()
+    );
     let v: serde_json::Value =
         serde_json::from_str(&fs::read_to_string(&target).expect("target")).expect("JSON");
     assert_eq!(v["category"], 5, "the link's target is stale");
@@ -147,10 +149,12 @@ fn json_at_a_dangling_symlink_is_refused_clearly() {
             .contains("symlink to a file that does not exist"),
         "{err}"
     );
-    assert!(fs::symlink_metadata(&link)
-        .expect("link")
-        .file_type()
-        .is_symlink());
+    assert!(
+        fs::symlink_metadata(&link)
+            .expect("link")
+            .file_type()
+            .is_symlink()
+    );
 }
 
 #[test]
@@ -305,10 +309,12 @@ fn validate_exit_code_follows_valid_missed_symmetries_fail() {
         serde_json::from_str(&fs::read_to_string(&json).expect("json")).expect("JSON");
     let r = &v[0];
     assert_eq!(r["valid"], false, "{r}");
-    assert!(!r["missed_symmetries"]
-        .as_array()
-        .expect("missed")
-        .is_empty());
+    assert!(
+        !r["missed_symmetries"]
+            .as_array()
+            .expect("missed")
+            .is_empty()
+    );
     assert_eq!(
         o.status.code(),
         Some(1),
@@ -504,10 +510,12 @@ fn one_bad_file_does_not_end_the_batch() {
     let entries = v.as_array().expect("array");
     assert_eq!(entries.len(), 3);
     assert_eq!(entries[0]["category"], 5);
-    assert!(entries[1]["error"]
-        .as_str()
-        .expect("error entry")
-        .contains("b_broken.ply"));
+    assert!(
+        entries[1]["error"]
+            .as_str()
+            .expect("error entry")
+            .contains("b_broken.ply")
+    );
     assert_eq!(entries[2]["category"], 1);
     let out = stdout(&o);
     assert!(out.contains("b_broken.ply: ERROR"), "{out}");

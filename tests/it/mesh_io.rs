@@ -2,9 +2,9 @@
 //! through a test-only writer (ascii, binary little / big endian, many scalar types); PCD and
 //! OBJ; random and damaged input never panics; and the real T-LESS and YCB-V models load.
 
+use gpsym::Error;
 use gpsym::error::MeshProblem;
 use gpsym::mesh::{Format, Mesh};
-use gpsym::Error;
 use nalgebra::{Point3, Vector3};
 use proptest::prelude::*;
 use std::fmt::Write as _;
@@ -1148,10 +1148,11 @@ fn obj_merges_objects_triangulates_and_ignores_missing_materials() {
     assert!((mesh.surface_area() - 6.0).abs() < 1e-6);
     // Each object carries the vertices it uses: 8 + 8.
     assert_eq!(mesh.vertices().len(), 16);
-    assert!(mesh
-        .vertices()
-        .iter()
-        .all(|v| v.coords.iter().all(|&c| c == 0.0 || c == 1.0)));
+    assert!(
+        mesh.vertices()
+            .iter()
+            .all(|v| v.coords.iter().all(|&c| c == 0.0 || c == 1.0))
+    );
     assert_eq!(mesh.source(), dir.path().join("cube.obj"));
 }
 

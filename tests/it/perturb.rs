@@ -6,11 +6,11 @@
 
 use crate::common;
 
-use gpsym::bop::{compare, object_id, ModelsInfo};
+use gpsym::bop::{ModelsInfo, compare, object_id};
 use gpsym::mesh::perturb::{self, Perturbation};
-use gpsym::mesh::{find_meshes, shapes, Mesh};
-use gpsym::report::{analyze_mesh, Analysed, ReportOptions, Unit};
-use gpsym::symmetry::{analyze, AnalysisOptions, Category};
+use gpsym::mesh::{Mesh, find_meshes, shapes};
+use gpsym::report::{Analysed, ReportOptions, Unit, analyze_mesh};
+use gpsym::symmetry::{AnalysisOptions, Category, analyze};
 use rayon::prelude::*;
 use std::sync::OnceLock;
 

@@ -4,16 +4,16 @@
 
 use crate::common;
 
-use gpsym::bop::scene::mask_bbox;
 use gpsym::bop::BopDataset;
-use gpsym::data::{load_crops, CropOptions};
+use gpsym::bop::scene::mask_bbox;
+use gpsym::data::{CropOptions, load_crops};
 use gpsym::mesh::Mesh;
 use gpsym::render::{
-    posed_triangles, render, silhouette, surface_distances_mm, Appearance, Camera, RenderObject,
-    RenderOptions,
+    Appearance, Camera, RenderObject, RenderOptions, posed_triangles, render, silhouette,
+    surface_distances_mm,
 };
 use gpsym::report::Unit;
-use gpsym::synth::{synthesize, SynthOptions};
+use gpsym::synth::{SynthOptions, synthesize};
 use nalgebra::{Matrix3, Point3, Rotation3, Vector3};
 use std::collections::BTreeMap;
 use std::path::Path;

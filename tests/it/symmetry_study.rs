@@ -4,10 +4,10 @@
 //! samples, the failure the certificate's fallback to GSD replaces.
 
 use gpsym::gp::GpStyle;
-use gpsym::mesh::families::{icosahedron, propeller, study_objects, BuiltGroup};
-use gpsym::report::{analyze_mesh, ReportOptions};
+use gpsym::mesh::families::{BuiltGroup, icosahedron, propeller, study_objects};
+use gpsym::report::{ReportOptions, analyze_mesh};
 use gpsym::validate::{
-    certify, study_row, validate_object_on, LossKind, SampleSet, ValidationOptions,
+    LossKind, SampleSet, ValidationOptions, certify, study_row, validate_object_on,
 };
 
 /// One object per family, among those the analysis classifies as built (the study's table in

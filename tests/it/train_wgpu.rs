@@ -7,8 +7,8 @@ use burn::optim::{AdamConfig, GradientsParams};
 use burn::prelude::*;
 use gpsym::gp::GpMetric;
 use gpsym::train::{
-    confidence_weighted, gather_prediction, pose_distance, synthetic_crop, BackendKind, Batch,
-    LossKind, LossTargets, Sample, XyzNetConfig,
+    BackendKind, Batch, LossKind, LossTargets, Sample, XyzNetConfig, confidence_weighted,
+    gather_prediction, pose_distance, synthetic_crop,
 };
 
 fn targets(device: &Device) -> LossTargets {
@@ -54,7 +54,6 @@ fn run(net: gpsym::train::XyzNet, device: &Device) -> (f32, Vec<f32>) {
 
 #[test]
 fn wgpu_trains_like_the_cpu_backend() {
-    std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
     let cpu = BackendKind::Cpu.device().expect("cpu device");
     let gpu = BackendKind::Wgpu.device().expect("wgpu device");
     cpu.seed(3);

@@ -6,8 +6,8 @@
 use crate::common;
 
 use gpsym::gp::{GpOptions, GpStyle};
-use gpsym::report::{analyze_file, ReportOptions};
-use gpsym::validate::{validate_object_on, LossKind, SampleSet, ValidationOptions};
+use gpsym::report::{ReportOptions, analyze_file};
+use gpsym::validate::{LossKind, SampleSet, ValidationOptions, validate_object_on};
 
 #[test]
 fn thin_ycb_objects_have_only_correct_agpd_minima() {
