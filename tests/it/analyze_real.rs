@@ -3,11 +3,12 @@
 
 use crate::common;
 
-use gpsym::bop::{compare, ModelsInfo};
+use gpsym::bop::{ModelsInfo, compare};
 use gpsym::mesh::find_meshes;
-use gpsym::report::{analyze_file, analyze_mesh, Analysed, ReportOptions};
+use gpsym::report::{Analysed, ReportOptions, analyze_file, analyze_mesh};
 use rayon::prelude::*;
 use std::path::PathBuf;
+use std::sync::OnceLock;
 
 fn analyze_dir(dir: &std::path::Path) -> Vec<Analysed> {
     analyze_dir_with(dir, &ReportOptions::default())
@@ -34,10 +35,17 @@ fn ycbv_scan_options() -> ReportOptions {
     }
 }
 
+/// The 30 T-LESS models analysed with the default options, once for the tests of this module
+/// that read them (the BOP comparison and the ES6D-style GPs).
+fn tless_analysed() -> &'static [Analysed] {
+    static ANALYSED: OnceLock<Vec<Analysed>> = OnceLock::new();
+    ANALYSED.get_or_init(|| analyze_dir(&common::tless_models()))
+}
+
 #[test]
 fn tless_all_30_agree_with_bop_models_info() {
     let dir = common::tless_models();
-    let results = analyze_dir(&dir);
+    let results = tless_analysed();
     assert_eq!(results.len(), 30);
     let found = ModelsInfo::from_reports(
         &results
@@ -107,17 +115,13 @@ fn ycbv_required_categories() {
 #[test]
 fn es6d_style_gp_reproduces_tless_gp_json_within_1mm() {
     use gpsym::gp::{GpOptions, GpStyle, GroupedPrimitives};
-    let dir = common::tless_models();
     let reference: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(common::shared_dir().join("data/tless/es6d/tless_gp.json"))
             .expect("tless_gp.json"),
     )
     .expect("json");
-    let files = find_meshes(&dir).expect("meshes");
-    let meshes: Vec<gpsym::mesh::Mesh> = files
-        .iter()
-        .map(|f| gpsym::mesh::Mesh::load(f).expect("load"))
-        .collect();
+    let analysed = tless_analysed();
+    let meshes: Vec<&gpsym::mesh::Mesh> = analysed.iter().map(|a| &a.mesh).collect();
     let radius = meshes
         .iter()
         .map(|m| m.bounding_box_diagonal() / 2.0)
@@ -134,8 +138,7 @@ fn es6d_style_gp_reproduces_tless_gp_json_within_1mm() {
         .par_iter()
         .enumerate()
         .map(|(i, m)| {
-            let sym = gpsym::symmetry::analyze(m, &Default::default()).expect("analysis");
-            let gp = GroupedPrimitives::build(m, &sym, &opts);
+            let gp = GroupedPrimitives::build(m, &analysed[i].symmetry, &opts);
             let r = reference
                 .as_array()
                 .and_then(|a| a.iter().find(|e| e["obj_id"] == i))
@@ -193,7 +196,7 @@ fn es6d_style_gp_reproduces_tless_gp_json_within_1mm() {
 /// centroid. (Its potted meat can, 3.5 mm off along its first axis, still loses two flips.)
 #[test]
 fn ycbv_foam_brick_cloud_keeps_its_group_though_its_point_mean_is_off_centre() {
-    use gpsym::mesh::{perturb, Mesh};
+    use gpsym::mesh::{Mesh, perturb};
     let mesh = Mesh::load(common::ycbv_models().join("061_foam_brick/textured.obj"))
         .unwrap_or_else(|e| panic!("{e}"));
     let (volume_centroid, _) = mesh.centroid();

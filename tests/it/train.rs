@@ -82,19 +82,18 @@ fn losses(run: &Path) -> Vec<(usize, f64)> {
         .collect()
 }
 
-#[test]
-fn a_small_xyznet_overfits_a_handful_of_synthetic_crops_then_evaluates_and_resumes() {
+/// `gpsym synth` of the crops these tests train on (4 images of T-LESS obj 5, seed 1) into
+/// `tmp`/data; returns the models folder and the data folder. Each test makes its own, so that
+/// the three training runs below run side by side.
+fn synth_obj5(tmp: &Path) -> (String, String) {
     let models = common::tless_models();
-    let models = models.to_str().expect("utf-8 path");
-    let tmp = tempfile::tempdir().expect("temp dir");
-    let data = tmp.path().join("data");
-    let run = tmp.path().join("run");
-    let (data_s, run_s) = (data.to_str().unwrap(), run.to_str().unwrap());
+    let models = models.to_str().expect("utf-8 path").to_owned();
+    let data = tmp.join("data").to_str().expect("utf-8 path").to_owned();
     // T-LESS obj 5: category 2 (a 2-fold axis), so the loss is MGPD.
     ok(&[
         "synth",
         "--models",
-        models,
+        &models,
         "--objects",
         "5",
         "--images",
@@ -102,8 +101,18 @@ fn a_small_xyznet_overfits_a_handful_of_synthetic_crops_then_evaluates_and_resum
         "--seed",
         "1",
         "--out",
-        data_s,
+        &data,
     ]);
+    (models, data)
+}
+
+#[test]
+fn a_small_xyznet_overfits_a_handful_of_synthetic_crops_then_evaluates_and_resumes() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let (models, data) = synth_obj5(tmp.path());
+    let (models, data_s) = (models.as_str(), data.as_str());
+    let run = tmp.path().join("run");
+    let run_s = run.to_str().unwrap();
     train_small(
         data_s,
         models,
@@ -150,7 +159,28 @@ fn a_small_xyznet_overfits_a_handful_of_synthetic_crops_then_evaluates_and_resum
     );
     assert_eq!(l2[l.len()].0, 310);
 
-    // The GSD loss end to end on the same crops: it trains and its run evaluates with GSD.
+    // A run made without certificates cannot be resumed as certified.
+    let out = gpsym(&small_args(
+        data_s,
+        models,
+        "certified",
+        "330",
+        run_s,
+        &["--resume"],
+    ));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("without its loss certificate"),
+        "{err}"
+    );
+}
+
+/// The GSD loss end to end on the same crops: it trains and its run evaluates with GSD.
+#[test]
+fn a_small_xyznet_trains_with_the_gsd_loss_and_evaluates_its_auc() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let (models, data) = synth_obj5(tmp.path());
+    let (models, data_s) = (models.as_str(), data.as_str());
     let run_gsd = tmp.path().join("run_gsd");
     let run_gsd_s = run_gsd.to_str().unwrap();
     train_small(data_s, models, "gsd", "120", run_gsd_s, &[]);
@@ -166,9 +196,15 @@ fn a_small_xyznet_overfits_a_handful_of_synthetic_crops_then_evaluates_and_resum
     .expect("eval JSON");
     let gsd_auc = report["gsd_auc"].as_f64().unwrap_or(-1.0);
     assert!((0.0..=100.0).contains(&gsd_auc), "gsd_auc = {gsd_auc}");
+}
 
-    // The certified loss: each object is certified as it is analysed, the certificate is kept
-    // with the run (obj 5: its own MGPD has only correct minima), and it trains end to end.
+/// The certified loss: each object is certified as it is analysed, the certificate is kept with
+/// the run (obj 5: its own MGPD has only correct minima), and it trains end to end.
+#[test]
+fn a_small_xyznet_trains_with_the_certified_loss_and_keeps_the_certificate() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let (models, data) = synth_obj5(tmp.path());
+    let (models, data_s) = (models.as_str(), data.as_str());
     let run_cert = tmp.path().join("run_certified");
     let run_cert_s = run_cert.to_str().unwrap();
     train_small(
@@ -188,20 +224,6 @@ fn a_small_xyznet_overfits_a_handful_of_synthetic_crops_then_evaluates_and_resum
     assert_eq!(certificate["valid"], true, "{certificate}");
     assert_eq!(certificate["samples"], 20000, "{certificate}");
     assert_eq!(losses(&run_cert).last().map(|x| x.0), Some(20));
-    // A run made without certificates cannot be resumed as certified.
-    let out = gpsym(&small_args(
-        data_s,
-        models,
-        "certified",
-        "330",
-        run_s,
-        &["--resume"],
-    ));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        !out.status.success() && err.contains("without its loss certificate"),
-        "{err}"
-    );
 }
 
 #[test]
