@@ -36,6 +36,18 @@ if ! ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1; then
     DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq mesa-vulkan-drivers
 fi
 
+# The Python step's dependencies (pytest, numpy, Ray, torch: ≈ 2 min, mostly download) install
+# beside the Rust build, at low priority, under a time limit of their own; the Python step waits
+# for them. A run that stops early takes them down with it (timeout leads their process group).
+# Cargo's target dir ($CARGO_TARGET_DIR, else target/): the build, the logs (ci/), the venv.
+TARGET="${CARGO_TARGET_DIR:-target}"
+CI_DIR="$TARGET/ci"
+mkdir -p "$CI_DIR"
+GPSYM_PYTHON_STEPS=deps nice -n 10 timeout -k 30 "${GPSYM_PYTHON_TIMEOUT_S:-1800}" \
+    scripts/test_python.sh > "$CI_DIR"/python-deps.log 2>&1 &
+py_deps_pid=$!
+trap 'kill "$py_deps_pid" 2>/dev/null || true' EXIT
+
 step "cargo fmt --check"
 cargo fmt --all --check
 
@@ -47,8 +59,7 @@ export RUSTC_WORKSPACE_WRAPPER=clippy-driver
 export CLIPPY_ARGS="-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__"
 
 step "cargo test --all-features (clippy -D warnings on every target it builds)"
-mkdir -p target/ci
-cargo test --all-features "$@" 2>&1 | tee target/ci/test.log
+cargo test --all-features "$@" 2>&1 | tee "$CI_DIR"/test.log
 
 # The examples and benches are not built by `cargo test`; building them here with the same
 # dependencies lints them (dev profile: no release build of the graph).
@@ -57,18 +68,18 @@ cargo build --all-features --examples --benches
 
 # One closing line for the whole run: the sum over every test binary and the doctests, then the
 # Python tests (below).
-rust_passed=$(awk '/^test result:/ { p += $4 } END { print p + 0 }' target/ci/test.log)
-rust_failed=$(awk '/^test result:/ { f += $6 } END { print f + 0 }' target/ci/test.log)
+rust_passed=$(awk '/^test result:/ { p += $4 } END { print p + 0 }' "$CI_DIR"/test.log)
+rust_failed=$(awk '/^test result:/ { f += $6 } END { print f + 0 }' "$CI_DIR"/test.log)
 
 # The test build's binary (same features and profile: `cargo run` would rebuild the dependency
 # graph without the dev-dependencies' feature unification).
-GPSYM=target/debug/gpsym
+GPSYM="$TARGET/debug/gpsym"
 step "CLI checks on the real data"
 # T-LESS against BOP's annotations (exit 1 on any disagreement).
 "$GPSYM" analyze "$GPSYM_SHARED/data/tless/models" --compare "$GPSYM_SHARED/data/tless/models/models_info.json"
 # The loss validation on the bundled toy objects of every category, with a rerun recording.
-"$GPSYM" validate assets --rrd target/ci/assets.rrd
-test -s target/ci/assets.rrd || { echo "error: validate --rrd wrote no recording" >&2; exit 1; }
+"$GPSYM" validate assets --rrd "$CI_DIR"/assets.rrd
+test -s "$CI_DIR"/assets.rrd || { echo "error: validate --rrd wrote no recording" >&2; exit 1; }
 # A(M)GPD validation of every T-LESS and YCB-V model (10^5 rotations, one shared descent graph;
 # exit 1 on any incorrect minimum).
 "$GPSYM" validate "$GPSYM_SHARED/data/tless/models" "$GPSYM_SHARED/data/ycbv/models"
@@ -79,28 +90,39 @@ test -s target/ci/assets.rrd || { echo "error: validate --rrd wrote no recording
 # test build), still under clippy-driver: that lints the Python crate and the library without
 # features. The README's `pip install ./python` builds the release wheel.
 step "Python package: wheel, pytest (numpy, torch, Ray with 2 workers)"
-# A hard limit, so that a hung interpreter fails this step with its log instead of running into
-# CI's limit of 90 min (the step takes 2-8 min; docs/build.md): at most 30 min, and never past
-# 80 min since the start. The log goes to a file, not through a pipe, which a leftover daemon
-# holding it open would keep from ending.
-py_left_s=$(( 4800 - ($(date +%s) - T0) ))
-py_limit_s="${GPSYM_PYTHON_TIMEOUT_S:-$(( py_left_s < 1800 ? (py_left_s > 300 ? py_left_s : 300) : 1800 ))}"
+# A hard limit on each part, so that a hung interpreter fails this step with its log instead of
+# running into CI's limit of 90 min (the step takes 2-8 min; docs/build.md): at most 30 min, and
+# never past 80 min since the start. The logs go to files, not through a pipe, which a leftover
+# daemon holding it open would keep from ending.
+python_limit_s() {
+    local left_s=$(( 4800 - ($(date +%s) - T0) ))
+    echo "${GPSYM_PYTHON_TIMEOUT_S:-$(( left_s < 1800 ? (left_s > 300 ? left_s : 300) : 1800 ))}"
+}
+# Fails the step with its log and why; $1 the exit status, $2 the limit it ran under, $3 what.
+python_check() {
+    case $1 in
+        0) ;;
+        124|137) echo "error: $3 ran past $2 s (GPSYM_PYTHON_TIMEOUT_S)" >&2; exit 1 ;;
+        *) echo "error: $3 failed (exit $1)" >&2; exit 1 ;;
+    esac
+}
 py_rc=0
-MATURIN_PEP517_ARGS="--profile dev" GPSYM_BIN="$GPSYM" \
-    timeout -k 30 "$py_limit_s" scripts/test_python.sh > target/ci/python.log 2>&1 || py_rc=$?
-cat target/ci/python.log
-case $py_rc in
-    0) ;;
-    124|137) echo "error: the Python step ran past $py_limit_s s (GPSYM_PYTHON_TIMEOUT_S)" >&2; exit 1 ;;
-    *) echo "error: the Python step failed (exit $py_rc)" >&2; exit 1 ;;
-esac
+wait "$py_deps_pid" || py_rc=$?
+cat "$CI_DIR"/python-deps.log
+python_check "$py_rc" "${GPSYM_PYTHON_TIMEOUT_S:-1800}" "installing the Python tests' dependencies"
+py_limit_s=$(python_limit_s)
+MATURIN_PEP517_ARGS="--profile dev" GPSYM_BIN="$GPSYM" GPSYM_PYTHON_STEPS="wheel pytest" \
+    timeout -k 30 "$py_limit_s" scripts/test_python.sh > "$CI_DIR"/python.log 2>&1 || py_rc=$?
+cat "$CI_DIR"/python.log
+python_check "$py_rc" "$py_limit_s" "the Python step"
 
 # The default-feature binary (`cargo install --path .`: no rerun, no trainer) compiles its
 # fallbacks, linted; its dependencies are those of the wheel's build plus clap and plotters.
+# (Built beside pytest instead, it saved 4 s of 238: both are CPU-bound.)
 step "the default-feature binary (clippy -D warnings)"
 cargo build --bin gpsym
 
 step "all passed"
 # pytest -q ends with "N passed[, M skipped] in T s".
-py_passed=$(awk '/ passed/ { for (i = 1; i < NF; i++) if ($(i + 1) ~ /^passed/) p = $i } END { print p + 0 }' target/ci/python.log)
+py_passed=$(awk '/ passed/ { for (i = 1; i < NF; i++) if ($(i + 1) ~ /^passed/) p = $i } END { print p + 0 }' "$CI_DIR"/python.log)
 echo "tests: $((rust_passed + py_passed)) passed, $rust_failed failed (Rust $rust_passed, Python $py_passed)"

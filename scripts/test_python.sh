@@ -8,6 +8,10 @@
 # torch is installed and its tests are required: PyPI's Linux wheel pulls the CUDA libraries
 # (≈ 5.6 GB in the virtualenv, ≈ 80 s to install here); GPSYM_TEST_TORCH=0 leaves it out, and
 # the torch tests are then skipped.
+#
+# GPSYM_PYTHON_STEPS picks the steps, in this order (default: all three): `deps` (the virtualenv,
+# pytest, numpy, Ray, torch: network-bound, so scripts/test.sh runs it beside the Rust build),
+# `wheel` (the wheel, built and installed) and `pytest`.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 VENV="${1:-${CARGO_TARGET_DIR:-target}/pyvenv}"
@@ -15,21 +19,30 @@ VENV="${1:-${CARGO_TARGET_DIR:-target}/pyvenv}"
 PY="${PYTHON:-python3}"
 [ -x "$VENV/bin/python" ] || "$PY" -m venv "$VENV"
 PIP=("$VENV/bin/python" -m pip -q --disable-pip-version-check)
-t0=$(date +%s)
-echo "installing pytest, numpy, ray into $VENV ($("$VENV/bin/python" --version))" >&2
-"${PIP[@]}" install pytest numpy "ray>=2.9"
-echo "pytest, numpy, ray: $(( $(date +%s) - t0 )) s" >&2
+STEPS=" ${GPSYM_PYTHON_STEPS:-deps wheel pytest} "
+for s in $STEPS; do
+    case $s in deps|wheel|pytest) ;; *) echo "error: GPSYM_PYTHON_STEPS: unknown step '$s' (deps, wheel, pytest)" >&2; exit 2 ;; esac
+done
 REQUIRE="ray"
-if [ "${GPSYM_TEST_TORCH:-1}" = 1 ]; then
+[ "${GPSYM_TEST_TORCH:-1}" = 1 ] && REQUIRE="ray,torch"
+if [[ $STEPS == *" deps "* ]]; then
     t0=$(date +%s)
-    "${PIP[@]}" install --no-cache-dir torch  # no 2.8 GB copy of the wheels in pip's cache
-    echo "torch: $(( $(date +%s) - t0 )) s" >&2
-    REQUIRE="ray,torch"
+    echo "installing pytest, numpy, ray into $VENV ($("$VENV/bin/python" --version))" >&2
+    "${PIP[@]}" install pytest numpy "ray>=2.9"
+    echo "pytest, numpy, ray: $(( $(date +%s) - t0 )) s" >&2
+    if [ "${GPSYM_TEST_TORCH:-1}" = 1 ]; then
+        t0=$(date +%s)
+        "${PIP[@]}" install --no-cache-dir torch  # no 2.8 GB copy of the wheels in pip's cache
+        echo "torch: $(( $(date +%s) - t0 )) s" >&2
+    fi
 fi
-t0=$(date +%s)
-echo "building and installing the wheel (pip install ./python)" >&2
-"${PIP[@]}" install --force-reinstall --no-deps ./python
-echo "wheel build + install: $(( $(date +%s) - t0 )) s" >&2
+if [[ $STEPS == *" wheel "* ]]; then
+    t0=$(date +%s)
+    echo "building and installing the wheel (pip install ./python)" >&2
+    "${PIP[@]}" install --force-reinstall --no-deps ./python
+    echo "wheel build + install: $(( $(date +%s) - t0 )) s" >&2
+fi
+[[ $STEPS == *" pytest "* ]] || exit 0
 TARGET="${CARGO_TARGET_DIR:-target}"
 if [ -z "${GPSYM_BIN:-}" ] && [ ! -x "$TARGET/release/gpsym" ] && [ ! -x "$TARGET/debug/gpsym" ]; then
     cargo build --bin gpsym
