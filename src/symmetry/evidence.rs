@@ -63,41 +63,56 @@ impl Ctx<'_> {
         an: &SymmetryAnalysis,
         axis: &SymmetryAxis,
     ) -> RotationEvidence {
+        match axis.order {
+            None => self.continuous_evidence(an, &axis.axis, &axis.point),
+            Some(n) => self.discrete_evidence(an, &axis.axis, &axis.point, TAU / n as f64, n),
+        }
+    }
+
+    /// The evidence of the line through `point` along `axis` under the continuous test: the
+    /// first generic angle's checks ([`SymmetryCriteria::continuous_checks`](super::SymmetryCriteria::continuous_checks))
+    /// and the slippage share, where the probe has normals.
+    fn continuous_evidence(
+        &self,
+        an: &SymmetryAnalysis,
+        axis: &Unit<Vector3<f64>>,
+        point: &Point3<f64>,
+    ) -> RotationEvidence {
         let crit = &self.opts.criteria;
-        let Some(n) = axis.order else {
-            let offset = (axis.point - an.centroid) / an.diameter;
-            let angle = self.generic_angles()[0];
-            let s = self.stats(&UnitQuaternion::from_axis_angle(&axis.axis, angle), &offset);
-            let mut checks: Vec<CriterionCheck> = crit
-                .continuous_checks(&s, self.test.noise_floor, self.abs_floor)
-                .to_vec();
-            if let Some(slip) =
-                self.test
-                    .slip_share(&axis.axis, &offset, crit.slip_angle_deg.to_radians())
-            {
-                checks.push(CriterionCheck::at_most(
-                    "slip_share",
-                    slip,
-                    crit.max_slip_share,
-                ));
-            }
-            return RotationEvidence::new(
-                arr3(&axis.axis),
-                [axis.point.x, axis.point.y, axis.point.z],
-                angle.to_degrees(),
-                None,
-                "continuous",
-                s.mean,
-                checks,
-            );
-        };
-        self.discrete_evidence(an, &axis.axis, &axis.point, TAU / n as f64, n)
+        let offset = (point - an.centroid) / an.diameter;
+        let angle = self.generic_angles()[0];
+        let s = self.stats(&UnitQuaternion::from_axis_angle(axis, angle), &offset);
+        let mut checks: Vec<CriterionCheck> = crit
+            .continuous_checks(&s, self.test.noise_floor, self.abs_floor)
+            .to_vec();
+        if let Some(slip) = self
+            .test
+            .slip_share(axis, &offset, crit.slip_angle_deg.to_radians())
+        {
+            checks.push(CriterionCheck::at_most(
+                "slip_share",
+                slip,
+                crit.max_slip_share,
+            ));
+        }
+        RotationEvidence::new(
+            arr3(axis),
+            [point.x, point.y, point.z],
+            angle.to_degrees(),
+            None,
+            "continuous",
+            s.mean,
+            checks,
+        )
     }
 
     /// The rejected candidates closest to passing: each rejected seed at its screened order,
-    /// and each finite axis at twice its order (within `max_order`); rotations the group
-    /// already holds are left out, and one that passes every check but did not close into
-    /// the group is marked `group_closure`.
+    /// each finite axis at twice its order (within `max_order`) and under the continuous test
+    /// (why it is not a surface of revolution: a round object whose features or sampling make it
+    /// discrete); rotations the group already holds are left out, a rotation that passes every
+    /// check but did not close into the group is marked `group_closure`, and a continuous test
+    /// that passes on an axis given a finite order (one above ρ beat its half step) is marked
+    /// `finite_order`.
     pub(super) fn near_symmetries(
         &self,
         an: &SymmetryAnalysis,
@@ -132,6 +147,15 @@ impl Ctx<'_> {
                 e
             })
             .collect();
+        let finite: Vec<&SymmetryAxis> = an.axes.iter().filter(|a| a.order.is_some()).collect();
+        out.par_extend(finite.par_iter().map(|a| {
+            let mut e = self.continuous_evidence(an, &a.axis, &a.point);
+            if e.accepted {
+                e.accepted = false;
+                e.rejected_by.push("finite_order");
+            }
+            e
+        }));
         out.sort_by(|a, b| {
             b.margin.total_cmp(&a.margin).then(
                 a.axis

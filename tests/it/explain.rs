@@ -104,3 +104,72 @@ fn tolerance_scales_every_criterion_and_can_loosen_a_rejected_flip_into_a_symmet
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("0.1…10"));
 }
+
+/// Why a finite axis is not a surface of revolution: its continuous test is among the rejected
+/// candidates (obj 28, 2-fold about z), with the criteria that reject it. On a 17-tooth gear the
+/// continuous test passes, and order 17 beating its half step makes the axis finite: marked
+/// `finite_order`.
+#[test]
+fn explain_says_why_a_finite_axis_is_not_continuous() {
+    let r = gpsym_json(&[
+        "analyze",
+        &tless(28),
+        "--explain",
+        "--no-certify",
+        "--json",
+        "-",
+    ]);
+    let near = r["near_symmetries"].as_array().expect("near_symmetries");
+    let continuous = near
+        .iter()
+        .find(|e| e["test"] == "continuous")
+        .unwrap_or_else(|| panic!("no continuous test among {near:#?}"));
+    assert_eq!(continuous["accepted"], false, "{continuous}");
+    assert!(continuous["order"].is_null(), "{continuous}");
+    assert!(
+        continuous["axis"][2]
+            .as_f64()
+            .is_some_and(|z| z.abs() > 0.99),
+        "{continuous}"
+    );
+    assert!(
+        continuous["margin"].as_f64().is_some_and(|m| m < 0.0),
+        "{continuous}"
+    );
+    let rejected_by = continuous["rejected_by"].as_array().expect("rejected_by");
+    assert!(!rejected_by.is_empty(), "{continuous}");
+    for c in continuous["checks"].as_array().expect("checks") {
+        let fails = c["value"].as_f64() > c["bound"].as_f64();
+        assert_eq!(fails, rejected_by.contains(&c["criterion"]), "{c}");
+    }
+
+    use gpsym::symmetry::{AnalysisOptions, analyze};
+    let gear = gpsym::mesh::families::high_order_objects(17)
+        .into_iter()
+        .find(|o| o.family == "gear")
+        .expect("a 17-tooth gear");
+    let a = analyze(
+        &gear.mesh,
+        &AnalysisOptions {
+            explain: true,
+            ..Default::default()
+        },
+    )
+    .expect("analysis");
+    assert_eq!(a.axes[0].order, Some(17), "{}", gear.name);
+    let continuous = a
+        .near_symmetries
+        .iter()
+        .find(|e| e.test == "continuous")
+        .unwrap_or_else(|| {
+            panic!(
+                "{}: no continuous test in {:#?}",
+                gear.name, a.near_symmetries
+            )
+        });
+    assert_eq!(
+        continuous.rejected_by,
+        vec!["finite_order"],
+        "{continuous:?}"
+    );
+}
