@@ -7,7 +7,8 @@
 #      builds: clippy -D warnings on every target of every feature (see "one build" below);
 #   3. the examples and benches, built in the same profile to lint them;
 #   4. the CLI checks on the real data, with the test build's binary;
-#   5. the Python package: its wheel (linted), pytest with numpy and Ray;
+#   5. the Python package: its wheel (linted), pytest with numpy, Ray and torch (installed beside
+#      steps 1-4, from the start);
 #   6. the default-feature binary (`cargo install --path .`), linted: the fallbacks compiled only
 #      without a feature.
 #
@@ -36,13 +37,13 @@ if ! ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1; then
     DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq mesa-vulkan-drivers
 fi
 
-# The Python step's dependencies (pytest, numpy, Ray, torch: ≈ 2 min, mostly download) install
-# beside the Rust build, at low priority, under a time limit of their own; the Python step waits
-# for them. A run that stops early takes them down with it (timeout leads their process group).
 # Cargo's target dir ($CARGO_TARGET_DIR, else target/): the build, the logs (ci/), the venv.
 TARGET="${CARGO_TARGET_DIR:-target}"
 CI_DIR="$TARGET/ci"
 mkdir -p "$CI_DIR"
+# The Python step's dependencies (pytest, numpy, Ray, torch: ≈ 2 min, mostly download) install
+# beside the Rust build, at low priority, under a time limit of their own; the Python step waits
+# for them. A run that stops early takes them down with it (timeout leads their process group).
 GPSYM_PYTHON_STEPS=deps nice -n 10 timeout -k 30 "${GPSYM_PYTHON_TIMEOUT_S:-1800}" \
     scripts/test_python.sh > "$CI_DIR"/python-deps.log 2>&1 &
 py_deps_pid=$!
