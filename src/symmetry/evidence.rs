@@ -147,8 +147,7 @@ impl Ctx<'_> {
                 e
             })
             .collect();
-        let finite: Vec<&SymmetryAxis> = an.axes.iter().filter(|a| a.order.is_some()).collect();
-        out.par_extend(finite.par_iter().map(|a| {
+        out.par_extend(an.axes.par_iter().filter(|a| a.order.is_some()).map(|a| {
             let mut e = self.continuous_evidence(an, &a.axis, &a.point);
             if e.accepted {
                 e.accepted = false;

@@ -21,16 +21,34 @@ fn tless(id: u32) -> String {
         .to_string()
 }
 
+/// `gpsym analyze obj_000028.ply --explain --json -`, run once for the tests that read it.
+fn obj28_explained() -> &'static serde_json::Value {
+    static REPORT: std::sync::OnceLock<serde_json::Value> = std::sync::OnceLock::new();
+    REPORT.get_or_init(|| {
+        gpsym_json(&[
+            "analyze",
+            &tless(28),
+            "--explain",
+            "--no-certify",
+            "--json",
+            "-",
+        ])
+    })
+}
+
+/// A rejected candidate's `rejected_by` lists exactly its failing checks.
+fn assert_rejected_by_its_failing_checks(e: &serde_json::Value) {
+    let rejected_by = e["rejected_by"].as_array().expect("rejected_by");
+    assert!(!rejected_by.is_empty(), "{e}");
+    for c in e["checks"].as_array().expect("checks") {
+        let fails = c["value"].as_f64() > c["bound"].as_f64();
+        assert_eq!(fails, rejected_by.contains(&c["criterion"]), "{c}");
+    }
+}
+
 #[test]
 fn explain_names_the_criterion_that_rejects_obj_28s_quarter_turn() {
-    let r = gpsym_json(&[
-        "analyze",
-        &tless(28),
-        "--explain",
-        "--no-certify",
-        "--json",
-        "-",
-    ]);
+    let r = obj28_explained();
     // BOP: 2-fold about z, not 4-fold (docs/symmetry-test.md, "Why not one statistic").
     let evidence = r["symmetry_evidence"]
         .as_array()
@@ -54,19 +72,8 @@ fn explain_names_the_criterion_that_rejects_obj_28s_quarter_turn() {
         quarter["margin"].as_f64().is_some_and(|m| m < 0.0),
         "{quarter}"
     );
-    let rejected_by: Vec<&str> = quarter["rejected_by"]
-        .as_array()
-        .expect("rejected_by")
-        .iter()
-        .filter_map(|c| c.as_str())
-        .collect();
-    assert!(!rejected_by.is_empty());
     // The reasons are exactly the failing checks.
-    for c in quarter["checks"].as_array().expect("checks") {
-        let fails = c["value"].as_f64() > c["bound"].as_f64();
-        let name = c["criterion"].as_str().expect("criterion");
-        assert_eq!(fails, rejected_by.contains(&name), "{c}");
-    }
+    assert_rejected_by_its_failing_checks(quarter);
     // Sorted: the best margin first.
     let margins: Vec<f64> = near.iter().filter_map(|e| e["margin"].as_f64()).collect();
     assert!(margins.windows(2).all(|w| w[0] >= w[1]), "{margins:?}");
@@ -111,14 +118,7 @@ fn tolerance_scales_every_criterion_and_can_loosen_a_rejected_flip_into_a_symmet
 /// `finite_order`.
 #[test]
 fn explain_says_why_a_finite_axis_is_not_continuous() {
-    let r = gpsym_json(&[
-        "analyze",
-        &tless(28),
-        "--explain",
-        "--no-certify",
-        "--json",
-        "-",
-    ]);
+    let r = obj28_explained();
     let near = r["near_symmetries"].as_array().expect("near_symmetries");
     let continuous = near
         .iter()
@@ -136,12 +136,7 @@ fn explain_says_why_a_finite_axis_is_not_continuous() {
         continuous["margin"].as_f64().is_some_and(|m| m < 0.0),
         "{continuous}"
     );
-    let rejected_by = continuous["rejected_by"].as_array().expect("rejected_by");
-    assert!(!rejected_by.is_empty(), "{continuous}");
-    for c in continuous["checks"].as_array().expect("checks") {
-        let fails = c["value"].as_f64() > c["bound"].as_f64();
-        assert_eq!(fails, rejected_by.contains(&c["criterion"]), "{c}");
-    }
+    assert_rejected_by_its_failing_checks(continuous);
 
     use gpsym::symmetry::{AnalysisOptions, analyze};
     let gear = gpsym::mesh::families::high_order_objects(17)
