@@ -337,19 +337,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .collect::<gpsym::Result<_>>()?;
     models.sort_by_key(|m| m.0);
     println!("{} T-LESS models, seed {seed}, set {set}", models.len());
+    let filter = arg_after(&args, "--variants");
     if args.iter().any(|a| a == "--flips") {
-        for v in variants(&set) {
+        for v in variants_matching(&set, filter.as_deref()) {
             flip_report(&v, &models, &reference, seed)?;
         }
         return Ok(());
     }
     if args.iter().any(|a| a == "--slip") {
-        for v in variants(&set) {
+        for v in variants_matching(&set, filter.as_deref()) {
             slip_report(&v, &models, &reference, seed)?;
         }
         return Ok(());
     }
-    let filter = arg_after(&args, "--variants");
     let dump = arg_after(&args, "--dump").map(PathBuf::from);
     let mut table = Vec::new();
     for v in variants_matching(&set, filter.as_deref()) {

@@ -44,7 +44,8 @@ mkdir -p "$CI_DIR"
 # The Python step's dependencies (pytest, numpy, Ray, torch: ≈ 2 min, mostly download) install
 # beside the Rust build, at low priority, under a time limit of their own; the Python step waits
 # for them. A run that stops early takes them down with it (timeout leads their process group).
-GPSYM_PYTHON_STEPS=deps nice -n 10 timeout -k 30 "${GPSYM_PYTHON_TIMEOUT_S:-1800}" \
+py_deps_limit_s="${GPSYM_PYTHON_TIMEOUT_S:-1800}"
+GPSYM_PYTHON_STEPS=deps nice -n 10 timeout -k 30 "$py_deps_limit_s" \
     scripts/test_python.sh > "$CI_DIR"/python-deps.log 2>&1 &
 py_deps_pid=$!
 trap 'kill "$py_deps_pid" 2>/dev/null || true' EXIT
@@ -110,7 +111,7 @@ python_check() {
 py_rc=0
 wait "$py_deps_pid" || py_rc=$?
 cat "$CI_DIR"/python-deps.log
-python_check "$py_rc" "${GPSYM_PYTHON_TIMEOUT_S:-1800}" "installing the Python tests' dependencies"
+python_check "$py_rc" "$py_deps_limit_s" "installing the Python tests' dependencies"
 py_limit_s=$(python_limit_s)
 MATURIN_PEP517_ARGS="--profile dev" GPSYM_BIN="$GPSYM" GPSYM_PYTHON_STEPS="wheel pytest" \
     timeout -k 30 "$py_limit_s" scripts/test_python.sh > "$CI_DIR"/python.log 2>&1 || py_rc=$?
