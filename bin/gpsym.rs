@@ -266,7 +266,8 @@ struct AnalysisArgs {
     /// closest to passing, with each criterion's value, bound and margin.
     #[arg(long)]
     explain: bool,
-    /// The tolerance floor is at least this × the surface noise estimated from the mesh.
+    /// The tolerance floor of a mesh is at least this × the surface noise estimated from it
+    /// (a point cloud's noise is already in the spacing of its samples, which sets its floor).
     #[arg(long, default_value_t = 4.0, value_parser = non_negative_f64)]
     noise_factor: f64,
     /// A relative tolerance floor, as a fraction of the diameter.

@@ -70,9 +70,10 @@ pub struct AnalysisOptions {
     /// starts no lower than this, and it widens the median bound
     /// ([`SymmetryCriteria::median_limit`]).
     pub rel_floor: f64,
-    /// The tolerance floor is at least this many times the estimated surface noise
+    /// The tolerance floor of a mesh is at least this many times its estimated surface noise
     /// ([`SymmetryTest::surface_noise`]): scanned and noisy meshes are not held to a tolerance
-    /// below what their surface carries.
+    /// below what their surface carries. A point cloud's noise is already in the distances of
+    /// its unmoved samples, and so in its spacing floor: this factor does not apply to it.
     pub noise_factor: f64,
     /// An explicit absolute tolerance floor, millimetres (needs `mm_per_unit`); none by default:
     /// no tolerance depends on the object's absolute size.
@@ -283,8 +284,8 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
 }
 
 /// The absolute tolerance floor (units of d) that [`analyze`] holds the rotations of `test` to:
-/// the options' floors and [`AnalysisOptions::noise_factor`] × the surface noise, or a coarse
-/// point cloud's sample spacing where that is larger. `diameter` is the mesh's, in its unit.
+/// the options' floors and, for a mesh, [`AnalysisOptions::noise_factor`] × the surface noise,
+/// or a point cloud's sample spacing where that is larger (a cloud's noise is in its spacing). `diameter` is the mesh's, in its unit.
 /// An error for invalid floor options.
 ///
 /// ```
@@ -305,8 +306,11 @@ pub fn analysis_floor(
     diameter: f64,
     point_cloud: bool,
 ) -> Result<f64> {
-    Ok(tolerance_floor(opts, diameter, test.surface_noise)?
-        .max(spacing_floor(test.spacing_floor, point_cloud)))
+    // A cloud's probe and target are both noisy samples, so its unmoved distances, and the
+    // spacing floor taken from them, already hold its noise; a mesh's probe and target lie on
+    // the same noisy triangles and see none of it.
+    let noise = if point_cloud { 0.0 } else { test.surface_noise };
+    Ok(tolerance_floor(opts, diameter, noise)?.max(spacing_floor(test.spacing_floor, point_cloud)))
 }
 
 /// The tolerance floor in units of d: the largest of [`AnalysisOptions::rel_floor`],

@@ -167,17 +167,26 @@ fn tless_with_vertex_noise_and_as_point_clouds_agree_with_bop() {
     }
 }
 
+/// T-LESS obj `id` as the suite's 20 000-point cloud with σ = 0.3 mm of seed 7, analysed with
+/// the default options.
+fn analysed_noisy_cloud(id: u32) -> gpsym::symmetry::SymmetryAnalysis {
+    let (_, m) = tless()
+        .iter()
+        .find(|(i, _)| *i == id)
+        .expect("T-LESS model");
+    let (cloud, _) = Perturbation::Cloud(20_000, 0.3)
+        .apply(m, 7000 + id as u64)
+        .expect("cloud");
+    analyze(&cloud, &AnalysisOptions::default()).expect("analysis")
+}
+
 /// A point cloud's centre is the mean of its points, which T-LESS obj 12's surface pulls 1.4 % d
 /// off its 2-fold axis (its volume centroid is 0.6 % d off). Refined through that point, the
 /// axis tilts 3° to compensate and the half-turn fails; an ICP on the whole line
 /// (`SymmetryTest::line_step`) finds it (seed 7, 20 000 points with 0.3 mm of noise).
 #[test]
 fn obj12_cloud_axis_off_its_point_mean_is_found() {
-    let (id, m) = tless().iter().find(|(id, _)| *id == 12).expect("obj 12");
-    let (cloud, _) = Perturbation::Cloud(20_000, 0.3)
-        .apply(m, 7000 + *id as u64)
-        .expect("cloud");
-    let a = analyze(&cloud, &AnalysisOptions::default()).expect("analysis");
+    let a = analysed_noisy_cloud(12);
     assert_eq!(a.category, Category::Discrete, "{:?}", a.near_symmetries);
     assert_eq!(a.axes[0].order, Some(2));
     assert!(
@@ -187,6 +196,24 @@ fn obj12_cloud_axis_off_its_point_mean_is_found() {
     );
     // The mesh's own axis passes x = 0.20 mm, the cloud's point mean is at x = -1.22 mm.
     assert!(a.axes[0].point.x > -0.3, "{:?}", a.axes[0]);
+}
+
+/// A point cloud's noise is already in the distances of its unmoved samples, and so in its
+/// spacing floor. T-LESS obj 18 (asymmetric, nearly round) as a 20 000-point cloud with
+/// σ = 0.3 mm (0.27 % d; the suite's seed 7) estimates its surface noise at ≈ 0.8 % d from its
+/// sparse patches, and 4 × that, a floor of 3.2 % d, let it pass as a surface of revolution
+/// (margin +0.009). Its floor is now its spacing floor alone, at most 2 % d.
+#[test]
+fn obj18_noisy_cloud_is_not_made_round_by_its_noise_estimate() {
+    let a = analysed_noisy_cloud(18);
+    assert_eq!(a.category, Category::Asymmetric, "{:?}", a.axes);
+    // The estimate that used to set the floor, and the floor now.
+    assert!(4.0 * a.surface_noise > 0.025, "noise {}", a.surface_noise);
+    assert!(
+        a.tolerance_floor <= 0.02 + 1e-12,
+        "floor {}",
+        a.tolerance_floor
+    );
 }
 
 // Seed 3 agrees 30/30 on both (session 10): one object of slack, not three.
