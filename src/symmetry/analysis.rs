@@ -285,8 +285,8 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
 
 /// The absolute tolerance floor (units of d) that [`analyze`] holds the rotations of `test` to:
 /// the options' floors and, for a mesh, [`AnalysisOptions::noise_factor`] × the surface noise,
-/// or a point cloud's sample spacing where that is larger (a cloud's noise is in its spacing). `diameter` is the mesh's, in its unit.
-/// An error for invalid floor options.
+/// or a point cloud's sample spacing where that is larger (a cloud's noise is in its spacing).
+/// `diameter` is the mesh's, in its unit. An error for invalid floor options.
 ///
 /// ```
 /// use gpsym::mesh::shapes;
