@@ -247,11 +247,11 @@ fn flip_report(
         })
         .map(|(id, m, info)| {
             let Perturbed {
-                mesh,
                 pose,
                 centroid: c,
                 diameter: d,
                 test: t,
+                ..
             } = perturbed(v, *id, m, seed)?;
             let moved = info.transformed(&pose);
             let sd = moved.symmetries_discrete.unwrap_or_default();
@@ -278,7 +278,6 @@ fn flip_report(
                 &t,
                 &gpsym::symmetry::AnalysisOptions::default(),
                 d,
-                mesh.is_point_cloud(),
             )?;
             let checks: Vec<String> = SymmetryCriteria::default()
                 .checks(&s, t.noise_floor, floor)

@@ -212,8 +212,8 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
         opts.n_probe,
         opts.seed,
     );
-    let abs_floor = analysis_floor(&test, opts, diameter, mesh.is_point_cloud())?;
-    let raise = screen_raise(&test, mesh.is_point_cloud());
+    let abs_floor = analysis_floor(&test, opts, diameter)?;
+    let raise = screen_raise(&test);
     let ctx = Ctx {
         test: &test,
         opts,
@@ -296,21 +296,16 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
 /// let d = cube.diameter();
 /// // As the analysis samples it: 100 000 target and 4 000 probe points.
 /// let test = SymmetryTest::new(&cube, centre, d, 100_000, 4_000, 7);
-/// let floor = analysis_floor(&test, &AnalysisOptions::default(), d, false).unwrap();
+/// let floor = analysis_floor(&test, &AnalysisOptions::default(), d).unwrap();
 /// // A clean mesh: 4 × its surface noise, far below the moderate band's 1 % of d.
 /// assert!(floor < 0.001, "{floor}");
 /// ```
-pub fn analysis_floor(
-    test: &SymmetryTest,
-    opts: &AnalysisOptions,
-    diameter: f64,
-    point_cloud: bool,
-) -> Result<f64> {
-    // A cloud's probe and target are both noisy samples, so its unmoved distances, and the
-    // spacing floor taken from them, already hold its noise; a mesh's probe and target lie on
-    // the same noisy triangles and see none of it.
-    let noise = if point_cloud { 0.0 } else { test.surface_noise };
-    Ok(tolerance_floor(opts, diameter, noise)?.max(spacing_floor(test.spacing_floor, point_cloud)))
+pub fn analysis_floor(test: &SymmetryTest, opts: &AnalysisOptions, diameter: f64) -> Result<f64> {
+    // A cloud's unmoved distances, and the spacing floor taken from them, hold its noise.
+    Ok(
+        tolerance_floor(opts, diameter, test.noise_beyond_identity())?
+            .max(spacing_floor(test.spacing_floor, test.is_point_cloud())),
+    )
 }
 
 /// The tolerance floor in units of d: the largest of [`AnalysisOptions::rel_floor`],
@@ -343,15 +338,11 @@ fn tolerance_floor(opts: &AnalysisOptions, diameter: f64, surface_noise: f64) ->
 
 /// How much a true symmetry's truncated mean exceeds the clean-mesh level (units of d): the
 /// expected distance of a moved probe point — the identity's mean, with the surface noise of
-/// both copies where the probe and target lie on the same noisy triangles (a mesh; a cloud's
-/// identity distance holds its noise already) — beyond 0.003 d, the level on a clean mesh.
-/// The screening and refinement bounds are raised by it.
-fn screen_raise(test: &SymmetryTest, cloud: bool) -> f64 {
-    let noise2 = if cloud {
-        0.0
-    } else {
-        2.0 * test.surface_noise.powi(2)
-    };
+/// both copies where the identity does not see it ([`SymmetryTest::noise_beyond_identity`]) —
+/// beyond 0.003 d, the level on a clean mesh. The screening and refinement bounds are raised
+/// by it.
+fn screen_raise(test: &SymmetryTest) -> f64 {
+    let noise2 = 2.0 * test.noise_beyond_identity().powi(2);
     ((test.identity_mean().powi(2) + noise2).sqrt() - 0.003).max(0.0)
 }
 

@@ -413,7 +413,8 @@ impl Ctx<'_> {
     }
 
     /// The last try, after [`refine_jointly`](Self::refine_jointly): ICP on the whole line
-    /// ([`SymmetryTest::line_step`]) on the large angles, then the order decided. Nelder–Mead on the truncated mean follows a valley of tilted lines through the
+    /// ([`SymmetryTest::line_step`]) on the large angles, then the order decided. Nelder–Mead
+    /// on the truncated mean follows a valley of tilted lines through the
     /// wrong point when the centroid is off the axis (a point cloud's centroid is its surface's:
     /// T-LESS obj 12's 20 000-point cloud, 1.4 % d and 3° off). Only about a surface's
     /// centroid: a solid's axes lie within 0.8 % d of its volume centroid (every T-LESS

@@ -48,6 +48,8 @@ pub struct SymmetryTest {
     /// Estimated surface noise (units of the diameter): the median scatter of the target
     /// samples about local quadrics (`local::quadric_noise`).
     pub surface_noise: f64,
+    /// Built from a point cloud (split into probe and target) rather than sampled from faces.
+    point_cloud: bool,
 }
 
 impl std::fmt::Debug for SymmetryTest {
@@ -313,6 +315,7 @@ impl SymmetryTest {
             noise_floor: 0.0,
             identity_mean: 0.0,
             surface_noise,
+            point_cloud: mesh.is_point_cloud(),
         };
         let mut d0 = test.distances(&UnitQuaternion::identity(), &Vector3::zeros(), usize::MAX);
         let s0 = stats_of(&mut d0);
@@ -375,6 +378,22 @@ impl SymmetryTest {
     /// Mean distance of the unmoved probe (what any rotation's residual is compared with).
     pub fn identity_mean(&self) -> f64 {
         self.identity_mean
+    }
+
+    /// True when the test was built from a point cloud (split into probe and target).
+    pub fn is_point_cloud(&self) -> bool {
+        self.point_cloud
+    }
+
+    /// The surface noise (units of d) that the unmoved probe's distances do not hold: a mesh's
+    /// [`surface_noise`](Self::surface_noise), its probe and target lying on the same noisy
+    /// triangles; none for a point cloud, whose probe and target are both noisy samples.
+    pub fn noise_beyond_identity(&self) -> f64 {
+        if self.point_cloud {
+            0.0
+        } else {
+            self.surface_noise
+        }
     }
 
     /// Mean of `min(d, cap)` over the first `n` probe points: a smooth, outlier-robust score for
