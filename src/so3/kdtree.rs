@@ -4,8 +4,12 @@
 //! all-k-nearest-neighbour graph of 10⁶ rotations and the 10⁸ nearest-point queries of a
 //! batched ADD-S this tree is several times faster. Layout: points are reordered into tree
 //! order; the tree is implicit (node i has children 2i and 2i+1, every split at the middle of
-//! its range, all leaves at one depth), so only the split dimension and value are stored.
-//! Construction is deterministic (median selection; rayon only splits the work).
+//! its range, all leaves at one depth), so a node stores only its split dimension and value, and
+//! the tight bounding box of its points, which prunes the nearest-point searches of queries off
+//! a sampled surface. Construction is deterministic (median selection; rayon only splits the
+//! work). Entry points: [`KdTree::nearest_one`], [`KdTree::nearest_within`] (and its
+//! distance-only twin [`KdTree::nearest_distance_within`]), [`KdTree::nearest_n`],
+//! [`KdTree::within`].
 
 /// Target maximum leaf size.
 const LEAF: usize = 12;
@@ -24,6 +28,12 @@ pub(crate) struct KdTree<const D: usize> {
     vals: Vec<f32>,
     /// Number of split levels (leaves are at this depth).
     depth: u32,
+    /// Tight bounding box (least, greatest corner) of each node's points, heap-indexed like
+    /// `dims` and on through the leaves (2^(depth + 1) entries; empty nodes hold an inverted
+    /// box, which nothing is near). A node's splitting-plane region reaches into the empty
+    /// space around a surface; its points' box does not, so an off-surface query that the
+    /// region bound would send through ≈ 19 leaves (T-LESS) is pruned to far fewer.
+    boxes: Vec<([f32; D], [f32; D])>,
 }
 
 impl<const D: usize> KdTree<D> {
@@ -54,12 +64,16 @@ impl<const D: usize> KdTree<D> {
             }
         }
         let (ids, pts): (Vec<u32>, Vec<[f32; D]>) = entries.into_iter().unzip();
+        let empty = ([f32::INFINITY; D], [f32::NEG_INFINITY; D]);
+        let mut boxes = vec![empty; 2 << depth];
+        node_boxes(&pts, 1, 0, pts.len(), depth, &mut boxes);
         KdTree {
             pts,
             ids,
             dims,
             vals,
             depth,
+            boxes,
         }
     }
 
@@ -136,6 +150,56 @@ impl<const D: usize> KdTree<D> {
         self.ids.get(best.1).map(|&id| (best.0, id))
     }
 
+    /// [`Self::nearest_within`]'s squared distance alone. The walk is the same; a leaf is
+    /// scanned by a branch-free minimum (no index to carry), so the value is the same too.
+    #[inline]
+    pub(crate) fn nearest_distance_within(&self, q: &[f32; D], r2: f32) -> Option<f32> {
+        let mut best = r2;
+        let mut off = [0f32; D];
+        self.nearest_distance_rec(q, 1, 0, self.pts.len(), 0, 0.0, &mut off, &mut best);
+        (best < r2).then_some(best)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn nearest_distance_rec(
+        &self,
+        q: &[f32; D],
+        node: usize,
+        lo: usize,
+        hi: usize,
+        level: u32,
+        rd: f32,
+        off: &mut [f32; D],
+        best: &mut f32,
+    ) {
+        if self.box_dist2(node, q) >= *best {
+            return;
+        }
+        if level == self.depth {
+            *best = self.pts[lo..hi]
+                .iter()
+                .map(|p| dist2(p, q))
+                .fold(*best, |a, d| if d < a { d } else { a });
+            return;
+        }
+        let dim = self.dims[node] as usize;
+        let diff = q[dim] - self.vals[node];
+        let mid = lo + (hi - lo) / 2;
+        let (near, far, nlo, nhi, flo, fhi) = if diff < 0.0 {
+            (2 * node, 2 * node + 1, lo, mid, mid, hi)
+        } else {
+            (2 * node + 1, 2 * node, mid, hi, lo, mid)
+        };
+        self.nearest_distance_rec(q, near, nlo, nhi, level + 1, rd, off, best);
+        let old = off[dim];
+        let rd_far = rd - old * old + diff * diff;
+        if rd_far < *best {
+            off[dim] = diff;
+            self.nearest_distance_rec(q, far, flo, fhi, level + 1, rd_far, off, best);
+            off[dim] = old;
+        }
+    }
+
     #[allow(clippy::too_many_arguments)]
     fn nearest_rec(
         &self,
@@ -148,6 +212,9 @@ impl<const D: usize> KdTree<D> {
         off: &mut [f32; D],
         best: &mut (f32, usize),
     ) {
+        if self.box_dist2(node, q) >= best.0 {
+            return;
+        }
         if level == self.depth {
             for (k, p) in self.pts[lo..hi].iter().enumerate() {
                 let d = dist2(p, q);
@@ -173,6 +240,22 @@ impl<const D: usize> KdTree<D> {
             self.nearest_rec(q, far, flo, fhi, level + 1, rd_far, off, best);
             off[dim] = old;
         }
+    }
+
+    /// Squared distance from `q` to node `node`'s bounding box, summed in the order of
+    /// [`dist2`]: rounding is monotonic, so it is never above the `dist2` of a point in the box,
+    /// and a node at or beyond the best so far holds nothing strictly closer.
+    #[inline(always)]
+    fn box_dist2(&self, node: usize, q: &[f32; D]) -> f32 {
+        let Some((lo, hi)) = self.boxes.get(node) else {
+            return 0.0;
+        };
+        let mut s = 0.0;
+        for k in 0..D {
+            let t = (lo[k] - q[k]).max(q[k] - hi[k]).max(0.0);
+            s += t * t;
+        }
+        s
     }
 
     /// The `m` nearest points, as (squared distance, id) sorted by (distance, id), into `out`.
@@ -328,6 +411,39 @@ pub(crate) fn insert_sorted(out: &mut Vec<(f32, u32)>, item: (f32, u32), m: usiz
     out.insert(pos, item);
 }
 
+/// Fills `boxes` for `node` (points `lo..hi`, `levels_left` levels above the leaves) and the
+/// nodes below it; returns its box.
+fn node_boxes<const D: usize>(
+    pts: &[[f32; D]],
+    node: usize,
+    lo: usize,
+    hi: usize,
+    levels_left: u32,
+    boxes: &mut [([f32; D], [f32; D])],
+) -> ([f32; D], [f32; D]) {
+    let mut b = ([f32::INFINITY; D], [f32::NEG_INFINITY; D]);
+    if levels_left == 0 {
+        for p in &pts[lo..hi] {
+            for (k, &v) in p.iter().enumerate() {
+                b.0[k] = b.0[k].min(v);
+                b.1[k] = b.1[k].max(v);
+            }
+        }
+    } else {
+        let mid = lo + (hi - lo) / 2;
+        let l = node_boxes(pts, 2 * node, lo, mid, levels_left - 1, boxes);
+        let r = node_boxes(pts, 2 * node + 1, mid, hi, levels_left - 1, boxes);
+        for k in 0..D {
+            b.0[k] = l.0[k].min(r.0[k]);
+            b.1[k] = l.1[k].max(r.1[k]);
+        }
+    }
+    if let Some(slot) = boxes.get_mut(node) {
+        *slot = b;
+    }
+    b
+}
+
 fn build_rec<const D: usize>(
     entries: &mut [(u32, [f32; D])],
     node: usize,
@@ -422,6 +538,7 @@ mod tests {
                     Some(b) => assert_eq!(bounded.map(|x| x.0), Some(b.0)),
                     None => assert_eq!(bounded, None),
                 }
+                assert_eq!(tree.nearest_distance_within(&q, 0.01), bounded.map(|x| x.0));
             }
         }
     }

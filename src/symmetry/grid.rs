@@ -4,7 +4,11 @@
 //! A moved probe point that lands near the surface has its nearest target point within one cell
 //! of size h; such a query is answered exactly, without a tree walk, whenever the best point in
 //! the block is closer than anything outside the block can be. Otherwise the caller falls back to
-//! the k-d tree, bounded by the block's best. [`NearGrid::nearest_local`] is the entry point.
+//! the k-d tree, bounded by the block's best. Entry points: [`NearGrid::nearest_local`] (nearest
+//! point) and [`NearGrid::nearest_local_distance`] (its distance alone, for the many queries that
+//! need no index).
+
+use std::ops::Range;
 
 /// Target points bucketed by cell (a counting sort), with their original indices.
 pub(crate) struct NearGrid {
@@ -12,9 +16,13 @@ pub(crate) struct NearGrid {
     h: f32,
     inv_h: f32,
     dims: [usize; 3],
-    /// Start of each cell's points in `pts` (`dims` product + 1 entries).
+    /// Start of each cell's points in `xs`, `ys`, `zs` and `ids` (`dims` product + 1 entries).
     starts: Vec<u32>,
-    pts: Vec<[f32; 3]>,
+    /// The points' coordinates in cell order, one array per axis (the distance-only scan of a
+    /// block is then packed arithmetic).
+    xs: Vec<f32>,
+    ys: Vec<f32>,
+    zs: Vec<f32>,
     ids: Vec<u32>,
     /// Chebyshev distance (in coarse cells of `COARSE` × `COARSE` × `COARSE` cells, saturated at
     /// `MAX_RING`) from each coarse cell to the nearest non-empty one: far from the surface a
@@ -28,15 +36,19 @@ const MAX_RING: u8 = 16;
 /// Cells per coarse cell along each axis (a coarse map keeps its transform cheap to build).
 const COARSE: usize = 4;
 
-/// What the block around a query holds.
+/// What the block around a query holds: `B` is (squared distance, index) for
+/// [`NearGrid::nearest_local`] and the squared distance for [`NearGrid::nearest_local_distance`].
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) enum Local {
-    /// The nearest point of the whole set (squared distance, index).
-    Exact(f32, u32),
-    /// Nothing of the whole set is closer than sqrt of the first squared distance, and the
-    /// nearest point is no farther than sqrt of the second; the block's best (squared distance,
-    /// index), if any.
-    Beyond(f32, f32, Option<(f32, u32)>),
+pub(crate) enum Local<B> {
+    /// The nearest point of the whole set.
+    Exact(B),
+    /// Nothing of the whole set is closer than sqrt(`lower2`), and the nearest point is no
+    /// farther than sqrt(`upper2`); the block's best, if any.
+    Beyond {
+        lower2: f32,
+        upper2: f32,
+        best: Option<B>,
+    },
 }
 
 /// Grids larger than this many cells get coarser cells instead.
@@ -88,14 +100,17 @@ impl NearGrid {
             starts[i + 1] += starts[i];
         }
         let mut fill: Vec<u32> = starts[..n_cells].to_vec();
-        let mut pts = vec![[0f32; 3]; points.len()];
+        let mut xyz = [(); 3].map(|()| vec![0f32; points.len()]);
         let mut ids = vec![0u32; points.len()];
         for (i, (&c, p)) in cells.iter().zip(points).enumerate() {
             let slot = fill[c] as usize;
             fill[c] += 1;
-            pts[slot] = *p;
+            for k in 0..3 {
+                xyz[k][slot] = p[k];
+            }
             ids[slot] = i as u32;
         }
+        let [xs, ys, zs] = xyz;
         let coarse_dims = dims.map(|d| d.div_ceil(COARSE));
         let mut occupied = vec![false; coarse_dims.iter().product::<usize>()];
         for &i in &cells {
@@ -114,16 +129,67 @@ impl NearGrid {
             inv_h,
             dims,
             starts,
-            pts,
+            xs,
+            ys,
+            zs,
             ids,
             ring,
             coarse_dims,
         }
     }
 
-    /// The nearest point among the 27 cells around `q`, and whether it is the nearest overall.
+    /// The nearest point among the 27 cells around `q` (squared distance, index), and whether
+    /// it is the nearest overall.
     #[inline]
-    pub(crate) fn nearest_local(&self, q: &[f32; 3]) -> Local {
+    pub(crate) fn nearest_local(&self, q: &[f32; 3]) -> Local<(f32, u32)> {
+        let (c, safe2) = match self.place(q) {
+            Placement::Block { cell, safe2 } => (cell, safe2),
+            Placement::Outside { lower2, upper2 } => return Local::outside(lower2, upper2),
+        };
+        let mut best = (f32::INFINITY, u32::MAX);
+        for rows in self.block_rows(c) {
+            let ids = &self.ids[rows.clone()];
+            let (xs, ys, zs) = (
+                &self.xs[rows.clone()],
+                &self.ys[rows.clone()],
+                &self.zs[rows],
+            );
+            for (((&x, &y), &z), &id) in xs.iter().zip(ys).zip(zs).zip(ids) {
+                let d = dist2_parts(x, y, z, q);
+                if d < best.0 {
+                    best = (d, id);
+                }
+            }
+        }
+        Local::from_block(best.0, safe2, (best.1 != u32::MAX).then_some(best))
+    }
+
+    /// [`Self::nearest_local`] for the squared distance alone: the same values, found by a
+    /// branch-free minimum that the compiler vectorises.
+    #[inline]
+    pub(crate) fn nearest_local_distance(&self, q: &[f32; 3]) -> Local<f32> {
+        let (c, safe2) = match self.place(q) {
+            Placement::Block { cell, safe2 } => (cell, safe2),
+            Placement::Outside { lower2, upper2 } => return Local::outside(lower2, upper2),
+        };
+        let best = self
+            .block_rows(c)
+            .map(|rows| {
+                min_dist2(
+                    &self.xs[rows.clone()],
+                    &self.ys[rows.clone()],
+                    &self.zs[rows],
+                    q,
+                )
+            })
+            .fold(f32::INFINITY, f32::min);
+        Local::from_block(best, safe2, best.is_finite().then_some(best))
+    }
+
+    /// The cell of `q` and how far `q` is from the outside of its 3 × 3 × 3 block, or the bounds
+    /// that the coarse rings give when `q` is off the grid or far from every point.
+    #[inline]
+    fn place(&self, q: &[f32; 3]) -> Placement {
         let mut c = [0usize; 3];
         // Distance from q to the outside of its block, per axis; the block is clipped to the
         // grid, and nothing lies outside the grid.
@@ -132,7 +198,10 @@ impl NearGrid {
             let t = (q[k] - self.origin[k]) * self.inv_h;
             // For t ≥ 0 truncation is the floor (and needs no libm call).
             if !(t >= 0.0 && (t as usize) < self.dims[k]) {
-                return Local::Beyond(0.0, f32::INFINITY, None);
+                return Placement::Outside {
+                    lower2: 0.0,
+                    upper2: f32::INFINITY,
+                };
             }
             let ck = t as usize;
             c[k] = ck;
@@ -152,12 +221,15 @@ impl NearGrid {
             // lies in a coarse cell k away (within (k + 1)·H·√3, H the coarse cell size).
             let big = COARSE as f32 * self.h;
             let lb = ((k - 1) as f32 * big - slack).max(0.0);
-            let ub = if k < MAX_RING {
+            let upper2 = if k < MAX_RING {
                 ((k + 1) as f32 * big * 3f32.sqrt() + slack).powi(2)
             } else {
                 f32::INFINITY
             };
-            return Local::Beyond(lb * lb, ub, None);
+            return Placement::Outside {
+                lower2: lb * lb,
+                upper2,
+            };
         }
         let safe = (safe - slack).max(0.0);
         let safe2 = if safe.is_finite() {
@@ -165,31 +237,97 @@ impl NearGrid {
         } else {
             f32::INFINITY
         };
-        let mut best = (f32::INFINITY, u32::MAX);
-        let (x0, x1) = (c[0].saturating_sub(1), (c[0] + 1).min(self.dims[0] - 1));
-        let (y0, y1) = (c[1].saturating_sub(1), (c[1] + 1).min(self.dims[1] - 1));
-        let (z0, z1) = (c[2].saturating_sub(1), (c[2] + 1).min(self.dims[2] - 1));
-        for z in z0..=z1 {
-            for y in y0..=y1 {
+        Placement::Block { cell: c, safe2 }
+    }
+
+    /// The ranges of `xs`/`ys`/`zs` that hold the points of the 3 × 3 × 3 block around `cell`
+    /// (one per row of three cells along x, clipped to the grid).
+    #[inline]
+    fn block_rows(&self, cell: [usize; 3]) -> impl Iterator<Item = Range<usize>> + '_ {
+        let (x0, x1) = (
+            cell[0].saturating_sub(1),
+            (cell[0] + 1).min(self.dims[0] - 1),
+        );
+        let (y0, y1) = (
+            cell[1].saturating_sub(1),
+            (cell[1] + 1).min(self.dims[1] - 1),
+        );
+        let (z0, z1) = (
+            cell[2].saturating_sub(1),
+            (cell[2] + 1).min(self.dims[2] - 1),
+        );
+        (z0..=z1).flat_map(move |z| {
+            (y0..=y1).map(move |y| {
                 let row = (z * self.dims[1] + y) * self.dims[0];
-                let (a, b) = (
-                    self.starts[row + x0] as usize,
-                    self.starts[row + x1 + 1] as usize,
-                );
-                for (p, &id) in self.pts[a..b].iter().zip(&self.ids[a..b]) {
-                    let d = crate::so3::kdtree::dist2(p, q);
-                    if d < best.0 {
-                        best = (d, id);
-                    }
-                }
-            }
-        }
-        if best.0 <= safe2 {
-            Local::Exact(best.0, best.1)
-        } else {
-            Local::Beyond(safe2, best.0, (best.1 != u32::MAX).then_some(best))
+                self.starts[row + x0] as usize..self.starts[row + x1 + 1] as usize
+            })
+        })
+    }
+}
+
+/// Where a query lies relative to the grid.
+enum Placement {
+    /// In `cell`, at least sqrt(`safe2`) inside its 3 × 3 × 3 block.
+    Block { cell: [usize; 3], safe2: f32 },
+    /// Off the grid or far from every point: only bounds are known.
+    Outside { lower2: f32, upper2: f32 },
+}
+
+impl<B> Local<B> {
+    fn outside(lower2: f32, upper2: f32) -> Self {
+        Local::Beyond {
+            lower2,
+            upper2,
+            best: None,
         }
     }
+
+    /// The block's answer: exact when its best (squared distance `best2`) is within the block's
+    /// safe distance.
+    fn from_block(best2: f32, safe2: f32, best: Option<B>) -> Self {
+        match best {
+            Some(b) if best2 <= safe2 => Local::Exact(b),
+            best => Local::Beyond {
+                lower2: safe2,
+                upper2: best2,
+                best,
+            },
+        }
+    }
+}
+
+/// Squared distance from (x, y, z) to `q`, summed in the order of [`crate::so3::kdtree::dist2`]
+/// (so both give the same bits).
+#[inline(always)]
+fn dist2_parts(x: f32, y: f32, z: f32, q: &[f32; 3]) -> f32 {
+    let (dx, dy, dz) = (x - q[0], y - q[1], z - q[2]);
+    dx * dx + dy * dy + dz * dz
+}
+
+/// Least squared distance from `q` to the points (`xs[i]`, `ys[i]`, `zs[i]`), ∞ for none. Four
+/// running minima, one per lane: the loop has no branch and no index to carry, so it compiles
+/// to packed arithmetic; the minimum does not depend on the order it is taken in.
+#[inline]
+fn min_dist2(xs: &[f32], ys: &[f32], zs: &[f32], q: &[f32; 3]) -> f32 {
+    const LANES: usize = 4;
+    let (xc, xt) = xs.as_chunks::<LANES>();
+    let (yc, yt) = ys.as_chunks::<LANES>();
+    let (zc, zt) = zs.as_chunks::<LANES>();
+    let mut acc = [f32::INFINITY; LANES];
+    for ((x, y), z) in xc.iter().zip(yc).zip(zc) {
+        for l in 0..LANES {
+            let d = dist2_parts(x[l], y[l], z[l], q);
+            acc[l] = if d < acc[l] { d } else { acc[l] };
+        }
+    }
+    let mut best = acc
+        .iter()
+        .fold(f32::INFINITY, |a, &d| if d < a { d } else { a });
+    for ((&x, &y), &z) in xt.iter().zip(yt).zip(zt) {
+        let d = dist2_parts(x, y, z, q);
+        best = if d < best { d } else { best };
+    }
+    best
 }
 
 /// Chebyshev distance transform of the occupied cells (multi-source breadth-first search over
@@ -255,19 +393,41 @@ mod tests {
             for q in &queries {
                 let bf = brute(&pts, q);
                 match grid.nearest_local(q) {
-                    Local::Exact(d, id) => {
+                    Local::Exact((d, id)) => {
                         prop_assert_eq!(d, bf);
                         prop_assert_eq!(dist2(&pts[id as usize], q), d);
                     }
-                    Local::Beyond(bound, upper, best) => {
-                        prop_assert!(bf >= bound);
-                        prop_assert!(bf <= upper);
+                    Local::Beyond { lower2, upper2, best } => {
+                        prop_assert!(bf >= lower2);
+                        prop_assert!(bf <= upper2);
                         if let Some((d, id)) = best {
                             prop_assert!(d >= bf);
                             prop_assert_eq!(dist2(&pts[id as usize], q), d);
                         }
                     }
                 }
+            }
+        }
+
+        /// The distance-only query is the full query without its indices, bit for bit (the
+        /// symmetry test's reports must not depend on which of the two answered).
+        #[test]
+        fn distance_only_answers_are_the_full_answers_without_indices(
+            pts in prop::collection::vec(prop::array::uniform3(-1.0f32..1.0), 1..300),
+            queries in prop::collection::vec(prop::array::uniform3(-1.3f32..1.3), 1..40),
+            h in 0.05f32..0.6,
+        ) {
+            let grid = NearGrid::new(&pts, h);
+            for q in &queries {
+                let without_ids = match grid.nearest_local(q) {
+                    Local::Exact((d, _)) => Local::Exact(d),
+                    Local::Beyond { lower2, upper2, best } => Local::Beyond {
+                        lower2,
+                        upper2,
+                        best: best.map(|(d, _)| d),
+                    },
+                };
+                prop_assert_eq!(grid.nearest_local_distance(q), without_ids);
             }
         }
     }
@@ -279,7 +439,7 @@ mod tests {
             .collect();
         let grid = NearGrid::new(&pts, 0.1);
         match grid.nearest_local(&[0.51, 0.49, 0.01]) {
-            Local::Exact(d, id) => {
+            Local::Exact((d, id)) => {
                 assert_eq!(d, brute(&pts, &[0.51, 0.49, 0.01]));
                 assert_eq!(pts[id as usize], [0.5, 0.5, 0.0]);
             }

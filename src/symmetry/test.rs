@@ -107,7 +107,17 @@ impl SymmetryTest {
     /// Distance (units of d) from `q` to the nearest target point, or `cap` when none is closer.
     #[inline]
     fn nearest_capped(&self, q: &Vector3<f32>, cap: f64) -> f64 {
-        self.nearest_within(q, cap).map_or(cap, |(d, _)| d.min(cap))
+        let r2 = (cap * cap) as f32;
+        let qa = [q.x, q.y, q.z];
+        let found = match self.grid.nearest_local_distance(&qa) {
+            Local::Exact(d2) => (d2 < r2).then_some(d2),
+            Local::Beyond { lower2, .. } if r2 <= lower2 => None,
+            Local::Beyond { upper2, best, .. } => self
+                .tree
+                .nearest_distance_within(&qa, upper2.min(r2))
+                .or(best.filter(|&b| b < r2)),
+        };
+        found.map_or(cap, |d2| (d2 as f64).sqrt().min(cap))
     }
 
     /// Distance (units of d) and index of the nearest target point within `radius` of `q`.
@@ -116,13 +126,13 @@ impl SymmetryTest {
         let r2 = (radius * radius) as f32;
         let qa = [q.x, q.y, q.z];
         let found = match self.grid.nearest_local(&qa) {
-            Local::Exact(d2, id) => (d2 < r2).then_some((d2, id)),
-            // Nothing is closer than `lower`.
-            Local::Beyond(lower, _, _) if r2 <= lower => None,
-            // The nearest point is no farther than `upper`: that bounds the tree walk.
-            Local::Beyond(_, upper, best) => self
+            Local::Exact((d2, id)) => (d2 < r2).then_some((d2, id)),
+            // Nothing is closer than `lower2`.
+            Local::Beyond { lower2, .. } if r2 <= lower2 => None,
+            // The nearest point is no farther than `upper2`: that bounds the tree walk.
+            Local::Beyond { upper2, best, .. } => self
                 .tree
-                .nearest_within(&qa, upper.min(r2))
+                .nearest_within(&qa, upper2.min(r2))
                 .or(best.filter(|b| b.0 < r2)),
         };
         found.map(|(d2, id)| ((d2 as f64).sqrt(), id as usize))
