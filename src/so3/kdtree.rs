@@ -354,6 +354,9 @@ impl<const D: usize> KdTree<D> {
         r2: f32,
         out: &mut F,
     ) {
+        if self.box_dist2(node, q) > r2 {
+            return;
+        }
         if level == self.depth {
             for (k, p) in self.pts[lo..hi].iter().enumerate() {
                 let d = dist2(p, q);

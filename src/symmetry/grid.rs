@@ -241,9 +241,11 @@ impl NearGrid {
     }
 
     /// The ranges of `xs`/`ys`/`zs` that hold the points of the 3 × 3 × 3 block around `cell`
-    /// (one per row of three cells along x, clipped to the grid).
+    /// (one per row of three cells along x, clipped to the grid). All nine rows' bounds are
+    /// read before any point: the rows lie in nine cache lines of `starts`, and their loads
+    /// then overlap instead of waiting on one another's scans.
     #[inline]
-    fn block_rows(&self, cell: [usize; 3]) -> impl Iterator<Item = Range<usize>> + '_ {
+    fn block_rows(&self, cell: [usize; 3]) -> impl Iterator<Item = Range<usize>> {
         let (x0, x1) = (
             cell[0].saturating_sub(1),
             (cell[0] + 1).min(self.dims[0] - 1),
@@ -256,12 +258,18 @@ impl NearGrid {
             cell[2].saturating_sub(1),
             (cell[2] + 1).min(self.dims[2] - 1),
         );
-        (z0..=z1).flat_map(move |z| {
-            (y0..=y1).map(move |y| {
+        let mut rows = [(0u32, 0u32); 9];
+        let mut n = 0;
+        for z in z0..=z1 {
+            for y in y0..=y1 {
                 let row = (z * self.dims[1] + y) * self.dims[0];
-                self.starts[row + x0] as usize..self.starts[row + x1 + 1] as usize
-            })
-        })
+                rows[n] = (self.starts[row + x0], self.starts[row + x1 + 1]);
+                n += 1;
+            }
+        }
+        rows.into_iter()
+            .take(n)
+            .map(|(a, b)| a as usize..b as usize)
     }
 }
 
