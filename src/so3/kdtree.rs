@@ -31,8 +31,8 @@ pub(crate) struct KdTree<const D: usize> {
     /// Tight bounding box (least, greatest corner) of each node's points, heap-indexed like
     /// `dims` and on through the leaves (2^(depth + 1) entries; empty nodes hold an inverted
     /// box, which nothing is near). A node's splitting-plane region reaches into the empty
-    /// space around a surface; its points' box does not, so an off-surface query that the
-    /// region bound would send through ≈ 19 leaves (T-LESS) is pruned to far fewer.
+    /// space around a surface, and the region bound sent a query off a T-LESS surface through
+    /// ≈ 20 leaves; its points' box does not, and skips the nodes that hold nothing nearer.
     boxes: Vec<([f32; D], [f32; D])>,
 }
 
