@@ -156,12 +156,13 @@ impl<const D: usize> KdTree<D> {
     pub(crate) fn nearest_distance_within(&self, q: &[f32; D], r2: f32) -> Option<f32> {
         let mut best = r2;
         let mut off = [0f32; D];
-        self.nearest_distance_rec(q, 1, 0, self.pts.len(), 0, 0.0, &mut off, &mut best);
+        self.nearest_rec(q, 1, 0, self.pts.len(), 0, 0.0, &mut off, &mut best);
         (best < r2).then_some(best)
     }
 
+    /// The nearest-point walk, near child first, for either kind of [`Best`].
     #[allow(clippy::too_many_arguments)]
-    fn nearest_distance_rec(
+    fn nearest_rec<B: Best<D>>(
         &self,
         q: &[f32; D],
         node: usize,
@@ -170,58 +171,13 @@ impl<const D: usize> KdTree<D> {
         level: u32,
         rd: f32,
         off: &mut [f32; D],
-        best: &mut f32,
+        best: &mut B,
     ) {
-        if self.box_dist2(node, q) >= *best {
+        if self.box_dist2(node, q) >= best.dist2() {
             return;
         }
         if level == self.depth {
-            *best = self.pts[lo..hi]
-                .iter()
-                .map(|p| dist2(p, q))
-                .fold(*best, |a, d| if d < a { d } else { a });
-            return;
-        }
-        let dim = self.dims[node] as usize;
-        let diff = q[dim] - self.vals[node];
-        let mid = lo + (hi - lo) / 2;
-        let (near, far, nlo, nhi, flo, fhi) = if diff < 0.0 {
-            (2 * node, 2 * node + 1, lo, mid, mid, hi)
-        } else {
-            (2 * node + 1, 2 * node, mid, hi, lo, mid)
-        };
-        self.nearest_distance_rec(q, near, nlo, nhi, level + 1, rd, off, best);
-        let old = off[dim];
-        let rd_far = rd - old * old + diff * diff;
-        if rd_far < *best {
-            off[dim] = diff;
-            self.nearest_distance_rec(q, far, flo, fhi, level + 1, rd_far, off, best);
-            off[dim] = old;
-        }
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn nearest_rec(
-        &self,
-        q: &[f32; D],
-        node: usize,
-        lo: usize,
-        hi: usize,
-        level: u32,
-        rd: f32,
-        off: &mut [f32; D],
-        best: &mut (f32, usize),
-    ) {
-        if self.box_dist2(node, q) >= best.0 {
-            return;
-        }
-        if level == self.depth {
-            for (k, p) in self.pts[lo..hi].iter().enumerate() {
-                let d = dist2(p, q);
-                if d < best.0 {
-                    *best = (d, lo + k);
-                }
-            }
+            best.scan_leaf(&self.pts[lo..hi], lo, q);
             return;
         }
         let dim = self.dims[node] as usize;
@@ -235,7 +191,7 @@ impl<const D: usize> KdTree<D> {
         self.nearest_rec(q, near, nlo, nhi, level + 1, rd, off, best);
         let old = off[dim];
         let rd_far = rd - old * old + diff * diff;
-        if rd_far < best.0 {
+        if rd_far < best.dist2() {
             off[dim] = diff;
             self.nearest_rec(q, far, flo, fhi, level + 1, rd_far, off, best);
             off[dim] = old;
@@ -393,6 +349,49 @@ pub(crate) fn dist2<const D: usize>(a: &[f32; D], b: &[f32; D]) -> f32 {
         s += t * t;
     }
     s
+}
+
+/// What a nearest-point walk keeps: (squared distance, tree-order position) when the caller
+/// wants the point, the squared distance alone when it does not. Both are updated only by a
+/// strictly nearer point, so both end on the same distance.
+trait Best<const D: usize> {
+    /// The squared distance to beat.
+    fn dist2(&self) -> f32;
+    /// Takes the nearest of `pts` (tree-order positions from `first` on) if it beats the best.
+    fn scan_leaf(&mut self, pts: &[[f32; D]], first: usize, q: &[f32; D]);
+}
+
+impl<const D: usize> Best<D> for (f32, usize) {
+    #[inline(always)]
+    fn dist2(&self) -> f32 {
+        self.0
+    }
+
+    #[inline(always)]
+    fn scan_leaf(&mut self, pts: &[[f32; D]], first: usize, q: &[f32; D]) {
+        for (k, p) in pts.iter().enumerate() {
+            let d = dist2(p, q);
+            if d < self.0 {
+                *self = (d, first + k);
+            }
+        }
+    }
+}
+
+impl<const D: usize> Best<D> for f32 {
+    #[inline(always)]
+    fn dist2(&self) -> f32 {
+        *self
+    }
+
+    /// A branch-free minimum: no index to carry.
+    #[inline(always)]
+    fn scan_leaf(&mut self, pts: &[[f32; D]], _first: usize, q: &[f32; D]) {
+        *self = pts
+            .iter()
+            .map(|p| dist2(p, q))
+            .fold(*self, |a, d| if d < a { d } else { a });
+    }
 }
 
 /// Inserts into a list sorted by (distance, id), keeping at most `m` entries.
