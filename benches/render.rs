@@ -2,19 +2,12 @@
 //! shading, a checker texture, a noise background and depth and colour noise, and without the
 //! noise on a uniform background.
 
+mod data;
+
 use criterion::{Criterion, criterion_group, criterion_main};
-use gpsym::mesh::Mesh;
+use data::tless;
 use gpsym::render::{Appearance, Background, Camera, RenderObject, RenderOptions, render};
 use nalgebra::{Rotation3, Vector3};
-use std::path::PathBuf;
-
-fn tless(id: u32) -> Mesh {
-    let shared = std::env::var("GPSYM_SHARED").unwrap_or_else(|_| "../shared".into());
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join(shared)
-        .join(format!("data/tless/models/obj_{id:06}.ply"));
-    Mesh::load(&p).unwrap_or_else(|e| panic!("{e}"))
-}
 
 fn bench_render(c: &mut Criterion) {
     let cam = Camera::primesense_640x480();

@@ -5,20 +5,13 @@
 //! axis off the symmetry leaves most moved points within a grid block of the surface; a turn
 //! of 10° sends most of them 1–10 % d off it, to the k-d tree.
 
+mod data;
+
 use criterion::{Criterion, criterion_group, criterion_main};
-use gpsym::mesh::Mesh;
+use data::tless;
 use gpsym::symmetry::test::{DISTANCE_CAP, SymmetryTest};
 use nalgebra::{UnitQuaternion, Vector3};
 use std::hint::black_box;
-use std::path::PathBuf;
-
-fn tless(id: u32) -> Mesh {
-    let shared = std::env::var("GPSYM_SHARED").unwrap_or_else(|_| "../shared".into());
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join(shared)
-        .join(format!("data/tless/models/obj_{id:06}.ply"));
-    Mesh::load(&p).unwrap_or_else(|e| panic!("{e}"))
-}
 
 fn queries(c: &mut Criterion) {
     let mesh = tless(27);
