@@ -6,7 +6,8 @@
 //! order; the tree is implicit (node i has children 2i and 2i+1, every split at the middle of
 //! its range, all leaves at one depth), so a node stores only its split dimension and value, and
 //! the tight bounding box of its points, which prunes the nearest-point searches of queries off
-//! a sampled surface. Construction is deterministic (median selection; rayon only splits the
+//! a sampled surface (not the range search: its queries lie on the surface, where the boxes
+//! prune nothing and cost their loads). Construction is deterministic (median selection; rayon only splits the
 //! work). Entry points: [`KdTree::nearest_one`], [`KdTree::nearest_within`] (and its
 //! distance-only twin [`KdTree::nearest_distance_within`]), [`KdTree::nearest_n`],
 //! [`KdTree::within`].
@@ -310,9 +311,6 @@ impl<const D: usize> KdTree<D> {
         r2: f32,
         out: &mut F,
     ) {
-        if self.box_dist2(node, q) > r2 {
-            return;
-        }
         if level == self.depth {
             for (k, p) in self.pts[lo..hi].iter().enumerate() {
                 let d = dist2(p, q);
