@@ -8,6 +8,7 @@
 //! point) and [`NearGrid::nearest_local_distance`] (its distance alone, for the many queries that
 //! need no index).
 
+use crate::so3::kdtree::dist2;
 use std::ops::Range;
 
 /// Target points bucketed by cell (a counting sort), with their original indices.
@@ -155,7 +156,7 @@ impl NearGrid {
                 &self.zs[rows],
             );
             for (((&x, &y), &z), &id) in xs.iter().zip(ys).zip(zs).zip(ids) {
-                let d = dist2_parts(x, y, z, q);
+                let d = dist2(&[x, y, z], q);
                 if d < best.0 {
                     best = (d, id);
                 }
@@ -304,14 +305,6 @@ impl<B> Local<B> {
     }
 }
 
-/// Squared distance from (x, y, z) to `q`, summed in the order of [`crate::so3::kdtree::dist2`]
-/// (so both give the same bits).
-#[inline(always)]
-fn dist2_parts(x: f32, y: f32, z: f32, q: &[f32; 3]) -> f32 {
-    let (dx, dy, dz) = (x - q[0], y - q[1], z - q[2]);
-    dx * dx + dy * dy + dz * dz
-}
-
 /// Least squared distance from `q` to the points (`xs[i]`, `ys[i]`, `zs[i]`), ∞ for none. Four
 /// running minima, one per lane: the loop has no branch and no index to carry, so it compiles
 /// to packed arithmetic; the minimum does not depend on the order it is taken in.
@@ -324,7 +317,7 @@ fn min_dist2(xs: &[f32], ys: &[f32], zs: &[f32], q: &[f32; 3]) -> f32 {
     let mut acc = [f32::INFINITY; LANES];
     for ((x, y), z) in xc.iter().zip(yc).zip(zc) {
         for l in 0..LANES {
-            let d = dist2_parts(x[l], y[l], z[l], q);
+            let d = dist2(&[x[l], y[l], z[l]], q);
             acc[l] = if d < acc[l] { d } else { acc[l] };
         }
     }
@@ -332,7 +325,7 @@ fn min_dist2(xs: &[f32], ys: &[f32], zs: &[f32], q: &[f32; 3]) -> f32 {
         .iter()
         .fold(f32::INFINITY, |a, &d| if d < a { d } else { a });
     for ((&x, &y), &z) in xt.iter().zip(yt).zip(zt) {
-        let d = dist2_parts(x, y, z, q);
+        let d = dist2(&[x, y, z], q);
         best = if d < best { d } else { best };
     }
     best
@@ -380,7 +373,6 @@ fn rings(occupied: &[bool], dims: [usize; 3]) -> Vec<u8> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::so3::kdtree::dist2;
     use proptest::prelude::*;
 
     fn brute(pts: &[[f32; 3]], q: &[f32; 3]) -> f32 {
