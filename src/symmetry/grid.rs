@@ -282,6 +282,30 @@ enum Placement {
     Outside { lower2: f32, upper2: f32 },
 }
 
+impl<B: Copy> Local<B> {
+    /// The nearest point strictly within squared distance `r2`: this answer where it settles
+    /// the question, else `walk` (an exact search bounded by the squared distance it is given,
+    /// the lesser of `r2` and the block's bound) or the block's best. `dist2` reads a `B`'s
+    /// squared distance.
+    #[inline]
+    pub(crate) fn within(
+        self,
+        r2: f32,
+        dist2: impl Fn(&B) -> f32,
+        walk: impl FnOnce(f32) -> Option<B>,
+    ) -> Option<B> {
+        match self {
+            Local::Exact(b) => (dist2(&b) < r2).then_some(b),
+            // Nothing is closer than `lower2`.
+            Local::Beyond { lower2, .. } if r2 <= lower2 => None,
+            // The nearest point is no farther than `upper2`: that bounds the walk.
+            Local::Beyond { upper2, best, .. } => {
+                walk(upper2.min(r2)).or(best.filter(|b| dist2(b) < r2))
+            }
+        }
+    }
+}
+
 impl<B> Local<B> {
     fn outside(lower2: f32, upper2: f32) -> Self {
         Local::Beyond {

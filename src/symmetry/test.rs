@@ -11,7 +11,7 @@
 //! Entry points: [`SymmetryTest::new`], [`SymmetryTest::stats`] / [`SymmetryTest::distances`]
 //! (the moved probe's distances), [`SymmetryTest::slip_shares`] (slippage), [`stats_of`].
 
-use super::grid::{Local, NearGrid};
+use super::grid::NearGrid;
 use super::local;
 use crate::mesh::Mesh;
 use crate::so3::kdtree::KdTree;
@@ -109,14 +109,11 @@ impl SymmetryTest {
     fn nearest_capped(&self, q: &Vector3<f32>, cap: f64) -> f64 {
         let r2 = (cap * cap) as f32;
         let qa = [q.x, q.y, q.z];
-        let found = match self.grid.nearest_local_distance(&qa) {
-            Local::Exact(d2) => (d2 < r2).then_some(d2),
-            Local::Beyond { lower2, .. } if r2 <= lower2 => None,
-            Local::Beyond { upper2, best, .. } => self
-                .tree
-                .nearest_distance_within(&qa, upper2.min(r2))
-                .or(best.filter(|&b| b < r2)),
-        };
+        let found = self.grid.nearest_local_distance(&qa).within(
+            r2,
+            |&d2| d2,
+            |bound2| self.tree.nearest_distance_within(&qa, bound2),
+        );
         found.map_or(cap, |d2| (d2 as f64).sqrt().min(cap))
     }
 
@@ -125,16 +122,11 @@ impl SymmetryTest {
     fn nearest_within(&self, q: &Vector3<f32>, radius: f64) -> Option<(f64, usize)> {
         let r2 = (radius * radius) as f32;
         let qa = [q.x, q.y, q.z];
-        let found = match self.grid.nearest_local(&qa) {
-            Local::Exact((d2, id)) => (d2 < r2).then_some((d2, id)),
-            // Nothing is closer than `lower2`.
-            Local::Beyond { lower2, .. } if r2 <= lower2 => None,
-            // The nearest point is no farther than `upper2`: that bounds the tree walk.
-            Local::Beyond { upper2, best, .. } => self
-                .tree
-                .nearest_within(&qa, upper2.min(r2))
-                .or(best.filter(|b| b.0 < r2)),
-        };
+        let found = self.grid.nearest_local(&qa).within(
+            r2,
+            |b| b.0,
+            |bound2| self.tree.nearest_within(&qa, bound2),
+        );
         found.map(|(d2, id)| ((d2 as f64).sqrt(), id as usize))
     }
 
