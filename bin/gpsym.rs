@@ -1482,6 +1482,14 @@ fn print_analysis(rep: &gpsym::report::AnalyzeReport) -> Result<()> {
         );
     }
     if let Some(evidence) = &rep.symmetry_evidence {
+        let [at_edge, at_far] = rep.distance_shortfall.map(|s| s * rep.diameter);
+        if at_edge > 0.0 || at_far > 0.0 {
+            outln!(
+                "    noisy surface: distances read {at_edge:.3} {unit} short at 4 % of d and \
+                 {at_far:.3} {unit} at 9.5 %, added back before the checks",
+                unit = rep.unit.name()
+            );
+        }
         for e in evidence {
             print_evidence("accepted", e)?;
         }

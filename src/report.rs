@@ -158,6 +158,11 @@ pub struct AnalyzeReport {
     /// The tolerance floor the symmetry criteria used, as a fraction of the diameter: the
     /// largest of the relative floor, 4 × the surface noise, and an explicit absolute floor.
     pub tolerance_floor: f64,
+    /// How far the nearest-point distances to the surface samples fell short of the true
+    /// distance at 4 % and 9.5 % of the diameter (fractions of the diameter), measured on the
+    /// input and added back before the criteria: zero on a clean surface, a few × the noise on
+    /// a noisy one.
+    pub distance_shortfall: [f64; 2],
     /// The paper's category (0 = asymmetric).
     pub category: u8,
     /// Its name.
@@ -457,6 +462,7 @@ pub fn analyze_mesh(mesh: Mesh, opts: &ReportOptions, t_load_ms: f64) -> Result<
         diameter: r9(symmetry.diameter),
         surface_noise: r9(symmetry.surface_noise),
         tolerance_floor: r9(symmetry.tolerance_floor),
+        distance_shortfall: symmetry.distance_shortfall.map(r9),
         category: symmetry.category.number(),
         category_name: symmetry.category.name().to_string(),
         symmetries: symmetry

@@ -14,7 +14,7 @@
 use super::criteria::{FailureWatch, SymmetryCriteria, WATCH_EVERY};
 use super::explain::RotationEvidence;
 use super::refine::AxisLine;
-use super::test::{SymmetryTest, TestStats, stats_of};
+use super::test::{SymmetryTest, TestStats};
 use super::{Category, SymmetrySet};
 use crate::mesh::Mesh;
 use crate::{Error, Result};
@@ -143,6 +143,10 @@ pub struct SymmetryAnalysis {
     pub surface_noise: f64,
     /// The tolerance floor the criteria used (units of d; see [`AnalysisOptions::rel_floor`]).
     pub tolerance_floor: f64,
+    /// How far the nearest-point distances fell short of the true distance at 4 % and 9.5 % of
+    /// d (units of d), added back before the criteria ([`super::DistanceCalibration`]): zero on a
+    /// clean surface.
+    pub distance_shortfall: [f64; 2],
     /// With [`AnalysisOptions::explain`] (else empty): why each axis of `axes` (same order) was
     /// accepted, its generator's checks and margins (a continuous axis: a generic angle and the
     /// slippage share).
@@ -251,6 +255,7 @@ pub fn analyze(mesh: &Mesh, opts: &AnalysisOptions) -> Result<SymmetryAnalysis> 
             noise_floor: test.noise_floor,
             surface_noise: test.surface_noise,
             tolerance_floor: abs_floor,
+            distance_shortfall: test.calibration().shortfalls(),
             evidence: Vec::new(),
             near_symmetries: Vec::new(),
         });
@@ -439,11 +444,12 @@ impl Ctx<'_> {
             self.abs_floor,
             self.test.n_probe(),
             continuous,
+            *self.test.calibration(),
         );
-        let mut d = self
+        let d = self
             .test
             .distances_or_give_up(r, offset, WATCH_EVERY, |d| watch.fails(d))?;
-        Some(stats_of(&mut d))
+        Some(self.test.stats_of_distances(d))
     }
 }
 

@@ -208,6 +208,7 @@ impl Ctx<'_> {
             noise_floor: self.test.noise_floor,
             surface_noise: self.test.surface_noise,
             tolerance_floor: self.abs_floor,
+            distance_shortfall: self.test.calibration().shortfalls(),
             evidence: Vec::new(),
             near_symmetries: Vec::new(),
         })

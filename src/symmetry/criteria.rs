@@ -10,6 +10,7 @@
 //! (`analysis.rs`). The checks the tests are defined through, [`SymmetryCriteria::checks`] and
 //! [`SymmetryCriteria::continuous_checks`], are in `explain.rs`.
 
+use super::calibration::DistanceCalibration;
 use super::test::TestStats;
 
 /// When a rotation counts as a symmetry (distances in units of the diameter).
@@ -167,6 +168,8 @@ pub(super) struct FailureWatch {
     moderate: usize,
     outside: usize,
     beyond_far: usize,
+    /// The test's distances are calibrated before they are counted, as in its statistics.
+    calibration: DistanceCalibration,
 }
 
 impl FailureWatch {
@@ -178,6 +181,7 @@ impl FailureWatch {
         abs_floor: f64,
         n: usize,
         continuous: bool,
+        calibration: DistanceCalibration,
     ) -> Self {
         let nf = n as f64;
         let (median_limit, lo, hi, min_within, max_moderate) = if continuous {
@@ -214,12 +218,14 @@ impl FailureWatch {
             moderate: 0,
             outside: 0,
             beyond_far: 0,
+            calibration,
         }
     }
 
     /// Takes in the points of `d` not seen yet; true once failure is certain.
     pub(super) fn fails(&mut self, d: &[f64]) -> bool {
-        for &x in d.iter().skip(self.seen) {
+        for &measured in d.iter().skip(self.seen) {
+            let x = self.calibration.true_distance(measured);
             self.above_median += usize::from(x > self.median_limit);
             self.moderate += usize::from(x > self.lo && x <= self.hi);
             self.outside += usize::from(x > self.hi);

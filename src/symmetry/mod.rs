@@ -11,6 +11,8 @@
 //! - `test.rs`: the distances of a moved surface and their statistics ([`SymmetryTest`],
 //!   [`TestStats`]), over the nearest-point grid of `grid.rs` and the local surface estimates
 //!   (normals, surface noise) of `local.rs`.
+//! - `calibration.rs`: how far those distances fall short on a noisy surface, measured on the
+//!   input, and the calibration the statistics apply ([`DistanceCalibration`]).
 //! - `criteria.rs`: when those statistics make a symmetry ([`SymmetryCriteria`]), and the early
 //!   exit of a test whose failure is certain.
 //! - `analysis.rs`: [`analyze`] and its options and result types; the state every step below
@@ -23,6 +25,7 @@
 //! - `evidence.rs` / `explain.rs`: with `--explain`, the checks and margins of every decision.
 
 mod analysis;
+mod calibration;
 mod category;
 mod closure;
 mod criteria;
@@ -40,6 +43,7 @@ pub use analysis::{
     AnalysisOptions, DEFAULT_MAX_ORDER, MAX_ORDER_LIMIT, SymmetryAnalysis, SymmetryAxis,
     analysis_floor, analyze,
 };
+pub use calibration::DistanceCalibration;
 pub use category::Category;
 pub use closure::{close_group, close_group_by};
 pub use criteria::SymmetryCriteria;

@@ -11,6 +11,7 @@
 //! Entry points: [`SymmetryTest::new`], [`SymmetryTest::stats`] / [`SymmetryTest::distances`]
 //! (the moved probe's distances), [`SymmetryTest::slip_shares`] (slippage), [`stats_of`].
 
+use super::calibration::DistanceCalibration;
 use super::grid::NearGrid;
 use super::local;
 use crate::mesh::Mesh;
@@ -50,6 +51,9 @@ pub struct SymmetryTest {
     pub surface_noise: f64,
     /// Built from a point cloud (split into probe and target) rather than sampled from faces.
     point_cloud: bool,
+    /// Measured nearest-point distance → true distance (`calibration.rs`): the identity on a
+    /// clean surface.
+    calibration: DistanceCalibration,
 }
 
 impl std::fmt::Debug for SymmetryTest {
@@ -318,6 +322,7 @@ impl SymmetryTest {
             identity_mean: 0.0,
             surface_noise,
             point_cloud: mesh.is_point_cloud(),
+            calibration: DistanceCalibration::identity(),
         };
         let mut d0 = test.distances(&UnitQuaternion::identity(), &Vector3::zeros(), usize::MAX);
         let s0 = stats_of(&mut d0);
@@ -328,7 +333,30 @@ impl SymmetryTest {
             .get((s0.sorted.len() * 95) / 100)
             .copied()
             .unwrap_or(0.0);
+        // After the unmoved distances: the floors above are of the sampling as it is.
+        test.calibration =
+            DistanceCalibration::measure(&test, &test.pca_normals[1], test.surface_noise);
         test
+    }
+
+    /// The calibration of the distances ([`Self::distances`]) for the noise of this input.
+    pub fn calibration(&self) -> &DistanceCalibration {
+        &self.calibration
+    }
+
+    /// Nearest-target distances (capped at 2 `delta`) of the probe points pushed `delta` (units
+    /// of d) off the surface along `normals`, to the side that stays farther from it.
+    pub(crate) fn pushed_distances(&self, normals: &[Vector3<f32>], delta: f64) -> Vec<f64> {
+        let step = delta as f32;
+        self.probe
+            .iter()
+            .zip(normals)
+            .map(|(p, n)| {
+                let out = self.nearest_capped(&(p + n * step), 2.0 * delta);
+                let inward = self.nearest_capped(&(p - n * step), 2.0 * delta);
+                out.max(inward)
+            })
+            .collect()
     }
 
     /// Number of probe points.
@@ -337,7 +365,8 @@ impl SymmetryTest {
     }
 
     /// Nearest-target distance (units of the diameter) of the first `n` probe points after the
-    /// rotation `r` about the line through `center + offset` (offset in units of the diameter).
+    /// rotation `r` about the line through `center + offset` (offset in units of the diameter),
+    /// as measured (the statistics calibrate them, [`Self::stats_of_distances`]).
     pub fn distances(&self, r: &UnitQuaternion<f64>, offset: &Vector3<f64>, n: usize) -> Vec<f64> {
         let m = r.to_rotation_matrix().matrix().cast::<f32>();
         let o = offset.cast::<f32>();
@@ -500,8 +529,20 @@ impl SymmetryTest {
 
     /// Full distance statistics for a rotation about the line through `center + offset`.
     pub fn stats(&self, r: &UnitQuaternion<f64>, offset: &Vector3<f64>) -> TestStats {
-        let mut d = self.distances(r, offset, usize::MAX);
-        stats_of(&mut d)
+        self.stats_of_distances(self.distances(r, offset, usize::MAX))
+    }
+
+    /// The statistics of measured distances `d` ([`Self::distances`]), calibrated for the
+    /// input's noise ([`Self::calibration`]) except the mean: the mean stays the measured
+    /// residual, comparable with [`Self::identity_mean`].
+    pub fn stats_of_distances(&self, mut d: Vec<f64>) -> TestStats {
+        let measured_mean = d.iter().sum::<f64>() / d.len().max(1) as f64;
+        for x in &mut d {
+            *x = self.calibration.true_distance(*x);
+        }
+        let mut s = stats_of(&mut d);
+        s.mean = measured_mean;
+        s
     }
 }
 

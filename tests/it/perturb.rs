@@ -167,17 +167,40 @@ fn tless_with_vertex_noise_and_as_point_clouds_agree_with_bop() {
     }
 }
 
-/// T-LESS obj `id` as the suite's 20 000-point cloud with σ = 0.3 mm of seed 7, analysed with
-/// the default options.
-fn analysed_noisy_cloud(id: u32) -> gpsym::symmetry::SymmetryAnalysis {
+/// T-LESS obj `id` changed by `p` as the suite's `seed` changes it, analysed with the default
+/// options.
+fn analysed_variant(p: Perturbation, seed: u64, id: u32) -> gpsym::symmetry::SymmetryAnalysis {
     let (_, m) = tless()
         .iter()
         .find(|(i, _)| *i == id)
         .expect("T-LESS model");
-    let (cloud, _) = Perturbation::Cloud(20_000, 0.3)
-        .apply(m, 7000 + id as u64)
-        .expect("cloud");
-    analyze(&cloud, &AnalysisOptions::default()).expect("analysis")
+    let (changed, _) = p.apply(m, seed * 1000 + id as u64).expect("variant");
+    analyze(&changed, &AnalysisOptions::default()).expect("analysis")
+}
+
+/// T-LESS obj `id` as the suite's 20 000-point cloud with σ = 0.3 mm of seed 7.
+fn analysed_noisy_cloud(id: u32) -> gpsym::symmetry::SymmetryAnalysis {
+    analysed_variant(Perturbation::Cloud(20_000, 0.3), 7, id)
+}
+
+/// The nearest of many noisy samples lies a few σ towards a moved point, so on a noisy surface
+/// every mismatch reads smaller than it is. T-LESS obj 21 (asymmetric) has a near-flip that the
+/// clean mesh fails on its 4 % d bound (9 % of the surface beyond it, against 8 %); with vertex
+/// noise of 0.3 mm (seed 1) the measured share was 7.98 % and the flip passed. The analysis
+/// now measures the shortfall on the input and adds it back (`DistanceCalibration`); obj 11's
+/// true flip, with as much mismatch as the clean mesh allows, still passes on the same noise.
+#[test]
+fn obj21_near_flip_is_not_hidden_by_vertex_noise() {
+    let noise = Perturbation::VertexNoise(0.3);
+    let a = analysed_variant(noise, 1, 21);
+    assert_eq!(a.category, Category::Asymmetric, "{:?}", a.axes);
+    assert!(
+        a.distance_shortfall[0] > 0.0 && a.distance_shortfall[1] >= a.distance_shortfall[0],
+        "{:?}",
+        a.distance_shortfall
+    );
+    let b = analysed_variant(noise, 1, 11);
+    assert_eq!(b.category, Category::Discrete, "{:?}", b.near_symmetries);
 }
 
 /// A point cloud's centre is the mean of its points, which T-LESS obj 12's surface pulls 1.4 % d
