@@ -34,21 +34,39 @@ pub fn line_score(
     n_probe: usize,
     cap: f64,
 ) -> f64 {
+    line_score_below(test, line, angles_rad, n_probe, cap, f64::INFINITY).unwrap_or(f64::INFINITY)
+}
+
+/// [`line_score`] when it is below `bound`; `None` as soon as one angle's truncated mean alone
+/// puts the score at or above it (the means are ≥ 0, so the score is at least that angle's
+/// share). Nelder–Mead needs most trial points' scores only to see that they lose, and this
+/// stops those early.
+fn line_score_below(
+    test: &SymmetryTest,
+    line: &AxisLine,
+    angles_rad: &[f64],
+    n_probe: usize,
+    cap: f64,
+    bound: f64,
+) -> Option<f64> {
+    let k = angles_rad.len().max(1) as f64;
+    let per_angle_abort = bound * k;
     // The angles are independent tests (both cores take part); summed in order afterwards so
     // the score does not depend on the thread count.
-    let per_angle: Vec<f64> = angles_rad
+    let per_angle: Option<Vec<f64>> = angles_rad
         .par_iter()
         .map(|&a| {
-            test.truncated_mean(
+            test.truncated_mean_below(
                 &UnitQuaternion::from_axis_angle(&line.dir, a),
                 &line.offset,
                 n_probe,
                 cap,
-                f64::INFINITY,
+                per_angle_abort,
             )
+            .ok()
         })
         .collect();
-    per_angle.iter().sum::<f64>() / angles_rad.len().max(1) as f64
+    Some(per_angle?.iter().sum::<f64>() / k)
 }
 
 /// Nelder–Mead over (tilt u, tilt v[, offset u, offset v]) around `start`; returns the best line.
@@ -78,6 +96,9 @@ pub fn refine_line(
         AxisLine { dir, offset }
     };
     let f = |x: &[f64]| line_score(test, &make(x), angles_rad, n_probe, cap);
+    // The score at `x` if it is below `bound` (else `None`: the step loses to `bound`).
+    let f_below =
+        |x: &[f64], bound: f64| line_score_below(test, &make(x), angles_rad, n_probe, cap, bound);
     let step = [initial_step_rad, initial_step_rad, 0.01, 0.01];
     let mut simplex: Vec<Vec<f64>> = vec![vec![0.0; dim]];
     for i in 0..dim {
@@ -104,25 +125,35 @@ pub fn refine_line(
                 .map(|k| centroid[k] + t * (worst[k] - centroid[k]))
                 .collect()
         };
+        // Each trial score is needed only when it beats the value it is compared with: the
+        // reflection's when below the second worst, the expansion's when below the reflection,
+        // the contraction's when below the worst.
         let xr = along(-1.0);
-        let fr = f(&xr);
-        if fr < values[0] {
+        let reflected = f_below(&xr, values[dim - 1]);
+        if let Some(fr) = reflected
+            && fr < values[0]
+        {
             let xe = along(-2.0);
-            let fe = f(&xe);
-            if fe < fr {
-                simplex[dim] = xe;
-                values[dim] = fe;
-            } else {
-                simplex[dim] = xr;
-                values[dim] = fr;
+            match f_below(&xe, fr) {
+                Some(fe) if fe < fr => {
+                    simplex[dim] = xe;
+                    values[dim] = fe;
+                }
+                _ => {
+                    simplex[dim] = xr;
+                    values[dim] = fr;
+                }
             }
-        } else if fr < values[dim - 1] {
+        } else if let Some(fr) = reflected
+            && fr < values[dim - 1]
+        {
             simplex[dim] = xr;
             values[dim] = fr;
         } else {
             let xc = along(0.5);
-            let fc = f(&xc);
-            if fc < values[dim] {
+            if let Some(fc) = f_below(&xc, values[dim])
+                && fc < values[dim]
+            {
                 simplex[dim] = xc;
                 values[dim] = fc;
             } else {

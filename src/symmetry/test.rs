@@ -438,6 +438,20 @@ impl SymmetryTest {
         cap: f64,
         abort: f64,
     ) -> f64 {
+        self.truncated_mean_below(r, offset, n, cap, abort)
+            .unwrap_or_else(|partial| partial + abort)
+    }
+
+    /// [`Self::truncated_mean`], or `Err` with the partial mean (the sum so far over `n`) once
+    /// the mean can no longer end at or below `abort`.
+    pub fn truncated_mean_below(
+        &self,
+        r: &UnitQuaternion<f64>,
+        offset: &Vector3<f64>,
+        n: usize,
+        cap: f64,
+        abort: f64,
+    ) -> Result<f64, f64> {
         let m = r.to_rotation_matrix().matrix().cast::<f32>();
         let o = offset.cast::<f32>();
         let shift = o - m * o;
@@ -447,10 +461,10 @@ impl SymmetryTest {
         for p in self.probe.iter().take(n) {
             sum += self.nearest_capped(&(m * p + shift), cap);
             if sum > budget {
-                return sum / n as f64 + abort;
+                return Err(sum / n as f64);
             }
         }
-        sum / n as f64
+        Ok(sum / n as f64)
     }
 
     /// Slippage test for a continuous rotation about the line through `center + offset` along
