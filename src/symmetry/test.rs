@@ -650,8 +650,10 @@ pub struct SlipShares {
 const CLOUD_PROBE_SHARE: usize = 3;
 
 /// The split of a point cloud into target and probe: a seeded shuffle, the first
-/// min(`n_probe`, n/3) points the probe, the rest (at most 3 × `n_target`) the target. The
-/// probe then meets the target at the cloud's own spacing, as a mesh's independent samples do.
+/// min(`n_probe`, n/3) points the probe, the rest (at most `n_target`, the size of a mesh's
+/// target sample) the target. The probe then meets the target at the cloud's own spacing, as a
+/// mesh's independent samples do; a denser cloud is thinned to a mesh's density, where every
+/// query costs what it does on a mesh.
 fn split_cloud(
     mesh: &Mesh,
     n_target: usize,
@@ -663,7 +665,7 @@ fn split_cloud(
     let mut pts = mesh.vertices().to_vec();
     let n = pts.len();
     let n_probe = (n / CLOUD_PROBE_SHARE).clamp(1, n_probe.max(1)).min(n);
-    let keep = (n_probe + 3 * n_target.max(1)).min(n);
+    let keep = (n_probe + n_target.max(1)).min(n);
     // Partial Fisher–Yates over the points that are used.
     for i in 0..keep {
         let j = rng.random_range(i..n);
