@@ -19,8 +19,8 @@
 //! `gpsym analyze --explain`.
 //!
 //! `--set tuning` (default) is the list the thresholds were tuned on (seed 1); `heldout` holds
-//! other levels (0.4 mm noise, 30k and 200k clouds, noise in % of the diameter, inches with
-//! noise), meant for other seeds. Data: `$GPSYM_SHARED` or `../shared` (as the tests).
+//! other levels (0.4 mm noise, 20k, 30k and 200k clouds, noise of 0.1–1 % of the diameter,
+//! inches with noise, 10 % decimation), meant for other seeds. Data: `$GPSYM_SHARED` or `../shared` (as the tests).
 
 use gpsym::bop::{ModelsInfo, compare, object_id};
 use gpsym::mesh::perturb::{self, Perturbation};
@@ -115,6 +115,7 @@ fn variants(set: &str) -> Vec<Variant> {
     let heldout = || {
         vec![
             plain(VertexNoise(0.4)),
+            plain(Cloud(20_000, 0.0)),
             plain(Cloud(30_000, 0.0)),
             plain(Cloud(200_000, 0.0)),
             plain(Cloud(20_000, 0.3)),
@@ -122,6 +123,7 @@ fn variants(set: &str) -> Vec<Variant> {
             noise_pct(0.1),
             noise_pct(0.3),
             noise_pct(0.5),
+            noise_pct(1.0),
             in_unit("in inches + noise 0.3 mm", Unit::In, 0.3),
             plain(DecimateShare(0.1)),
         ]
