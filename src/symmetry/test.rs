@@ -344,16 +344,17 @@ impl SymmetryTest {
         &self.calibration
     }
 
-    /// Nearest-target distances (capped at 2 `delta`) of the probe points pushed `delta` (units
-    /// of d) off the surface along `normals`, to the side that stays farther from it.
+    /// Nearest-target distances (capped at `delta`: only a shortfall counts) of the probe points
+    /// pushed `delta` (units of d) off the surface along `normals`, to the side that stays
+    /// farther from it.
     pub(crate) fn pushed_distances(&self, normals: &[Vector3<f32>], delta: f64) -> Vec<f64> {
         let step = delta as f32;
         self.probe
             .iter()
             .zip(normals)
             .map(|(p, n)| {
-                let out = self.nearest_capped(&(p + n * step), 2.0 * delta);
-                let inward = self.nearest_capped(&(p - n * step), 2.0 * delta);
+                let out = self.nearest_capped(&(p + n * step), delta);
+                let inward = self.nearest_capped(&(p - n * step), delta);
                 out.max(inward)
             })
             .collect()
