@@ -39,11 +39,12 @@ pub(crate) const MAX_SHORTFALL_OVER_NOISE: f64 = 4.0;
 /// Nearest-point distance → estimated true distance (units of d), a piecewise-linear map:
 /// the identity up to [`CALIBRATION_START`], then through (measured, measured + shortfall) at
 /// each of [`CALIBRATION_OFFSETS`], and a constant shift beyond the last.
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+/// Built only by [`DistanceCalibration::measure`], which keeps the nodes increasing.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DistanceCalibration {
     /// (measured distance, shortfall) at each of [`CALIBRATION_OFFSETS`]; all zero shortfalls
     /// (the identity) when nothing fell short.
-    pub nodes: [(f64, f64); 2],
+    nodes: [(f64, f64); 2],
 }
 
 impl DistanceCalibration {
@@ -133,8 +134,9 @@ mod tests {
         }
     }
 
-    /// A 20° turn of a box (no symmetry) leaves 4 % d and 9.5 % d bands that noise of
-    /// σ = 0.3 % d shrinks as measured; the calibrated shares are those of the clean cloud.
+    /// A 20° turn of a box (no symmetry) puts shares of the surface beyond 4 % d and 9.5 % d
+    /// that noise of σ = 0.3 % d shrinks as measured; calibrated, they come back to within
+    /// half of what the noise hid.
     #[test]
     fn noise_hides_a_mismatch_until_the_distances_are_calibrated() {
         use crate::mesh::{perturb, shapes};

@@ -339,7 +339,8 @@ impl SymmetryTest {
         test
     }
 
-    /// The calibration of the distances ([`Self::distances`]) for the noise of this input.
+    /// The calibration that the statistics apply to the measured distances
+    /// ([`Self::distances`]) for the noise of this input.
     pub fn calibration(&self) -> &DistanceCalibration {
         &self.calibration
     }
