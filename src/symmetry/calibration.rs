@@ -22,7 +22,6 @@
 //! [`DistanceCalibration::true_distance`]; crate-internal, [`DistanceCalibration::measure`].
 
 use super::test::SymmetryTest;
-use nalgebra::Vector3;
 
 /// The distances (units of d) at which the shortfall is measured: the band edges of the default
 /// criteria (4 % d, and the far distance 9.5 % d).
@@ -55,18 +54,14 @@ impl DistanceCalibration {
         }
     }
 
-    /// Measures the shortfall of `test`'s nearest-point distances at the probe points pushed off
-    /// the surface along `normals` (one per probe point), capped by `surface_noise` (units of d).
-    pub(crate) fn measure(
-        test: &SymmetryTest,
-        normals: &[Vector3<f32>],
-        surface_noise: f64,
-    ) -> Self {
-        let cap = (MAX_SHORTFALL_OVER_NOISE * surface_noise).max(0.0);
+    /// Measures the shortfall of `test`'s nearest-point distances at its probe points pushed off
+    /// the surface ([`SymmetryTest::pushed_distances`]), capped by its surface noise.
+    pub(crate) fn measure(test: &SymmetryTest) -> Self {
+        let cap = (MAX_SHORTFALL_OVER_NOISE * test.surface_noise).max(0.0);
         let mut nodes = [(0.0, 0.0); 2];
         let mut below = CALIBRATION_START;
         for (node, delta) in nodes.iter_mut().zip(CALIBRATION_OFFSETS) {
-            let mut reached = test.pushed_distances(normals, delta);
+            let mut reached = test.pushed_distances(delta);
             let shortfall = if reached.is_empty() {
                 0.0
             } else {

@@ -334,8 +334,7 @@ impl SymmetryTest {
             .copied()
             .unwrap_or(0.0);
         // After the unmoved distances: the floors above are of the sampling as it is.
-        test.calibration =
-            DistanceCalibration::measure(&test, &test.pca_normals[1], test.surface_noise);
+        test.calibration = DistanceCalibration::measure(&test);
         test
     }
 
@@ -346,13 +345,13 @@ impl SymmetryTest {
     }
 
     /// Nearest-target distances (capped at `delta`: only a shortfall counts) of the probe points
-    /// pushed `delta` (units of d) off the surface along `normals`, to the side that stays
-    /// farther from it.
-    pub(crate) fn pushed_distances(&self, normals: &[Vector3<f32>], delta: f64) -> Vec<f64> {
+    /// pushed `delta` (units of d) off the surface along their 4 % d PCA normals, to the side
+    /// that stays farther from it.
+    pub(crate) fn pushed_distances(&self, delta: f64) -> Vec<f64> {
         let step = delta as f32;
         self.probe
             .iter()
-            .zip(normals)
+            .zip(&self.pca_normals[1])
             .map(|(p, n)| {
                 let out = self.nearest_capped(&(p + n * step), delta);
                 let inward = self.nearest_capped(&(p - n * step), delta);
