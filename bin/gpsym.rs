@@ -1550,10 +1550,11 @@ fn print_evidence(verdict: &str, e: &gpsym::symmetry::RotationEvidence) -> Resul
         format!(", rejected by {}", e.rejected_by.join(", "))
     };
     outln!(
-        "    {verdict}: {what} about {} through {}, {} test, margin {:+.3}{why}",
+        "    {verdict}: {what} about {} through {}, {} test on {} points, margin {:+.3}{why}",
         fmt_vec(&e.axis),
         fmt_vec(&e.point),
         e.test,
+        e.n_points,
         e.margin
     );
     for c in &e.checks {

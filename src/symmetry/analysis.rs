@@ -387,6 +387,16 @@ pub(super) const REFINE_PROBES: usize = 800;
 /// first test of [`Ctx::pass_stats`].
 pub(super) const REFINE_CAP: f64 = 0.03;
 
+/// A discrete test whose margin lies within ± this of the bounds is a close call
+/// ([`Ctx::settled`]). A share near the 8 % bound of `beyond_4pct_share` scatters by
+/// √(0.08 · 0.92 / 4000) ≈ 0.0043, a relative 0.054, from one draw of 4 000 probe points to the
+/// next: T-LESS obj 21's near-flip (0.089 of the mesh beyond 4 % d) read 0.0765–0.080 and passed
+/// on 10 of the 26 clean and noisy 200 000-point clouds of 13 seeds, each within 0.045 of the bound.
+pub(super) const CLOSE_CALL_MARGIN: f64 = 0.1;
+/// A close call is decided on the probe and this many times as many target points: four times
+/// the sample, half the scatter.
+pub(super) const CLOSE_CALL_EXTRA: usize = 3;
+
 impl Ctx<'_> {
     pub(super) fn stats(&self, r: &UnitQuaternion<f64>, offset: &Vector3<f64>) -> TestStats {
         self.test.stats(r, offset)
@@ -396,7 +406,8 @@ impl Ctx<'_> {
         self.pass_stats(r, offset).is_some()
     }
 
-    /// The full statistics of `r` when it passes [`SymmetryCriteria::passes`], else `None`.
+    /// The full statistics of `r` when it passes [`SymmetryCriteria::passes`], else `None`: a
+    /// close call's statistics are those of [`Self::settled`], over the larger sample.
     pub(super) fn pass_stats(
         &self,
         r: &UnitQuaternion<f64>,
@@ -410,11 +421,51 @@ impl Ctx<'_> {
         {
             return None;
         }
-        let s = self.watched_stats(r, offset, false)?;
+        let d = self.watched_distances(r, offset, false)?;
+        let s = self.settled(r, offset, d);
         self.opts
             .criteria
             .passes(&s, self.test.noise_floor, self.abs_floor)
             .then_some(s)
+    }
+
+    /// The statistics the discrete test of `r` is decided on, from the probe's measured
+    /// distances `d`: theirs, unless the decision is a close call (a margin within
+    /// ±[`CLOSE_CALL_MARGIN`] of the bounds, where one draw of the probe decides by chance),
+    /// then those of `d` pooled with [`CLOSE_CALL_EXTRA`] × as many target points moved
+    /// ([`SymmetryTest::target_distances`]).
+    pub(super) fn settled(
+        &self,
+        r: &UnitQuaternion<f64>,
+        offset: &Vector3<f64>,
+        mut d: Vec<f64>,
+    ) -> TestStats {
+        let s = self.test.stats_of_distances(d.clone());
+        let margin = self
+            .opts
+            .criteria
+            .checks(&s, self.test.noise_floor, self.abs_floor)
+            .iter()
+            .map(|c| c.margin)
+            .fold(f64::INFINITY, f64::min);
+        if margin.abs() >= CLOSE_CALL_MARGIN {
+            return s;
+        }
+        d.extend(
+            self.test
+                .target_distances(r, offset, CLOSE_CALL_EXTRA * d.len()),
+        );
+        self.test.stats_of_distances(d)
+    }
+
+    /// The statistics the discrete test of `r` is decided on ([`Self::settled`]), with no
+    /// early exit: what `--explain` reports.
+    pub(super) fn decision_stats(
+        &self,
+        r: &UnitQuaternion<f64>,
+        offset: &Vector3<f64>,
+    ) -> TestStats {
+        self.settled(r, offset, self.test.distances(r, offset, usize::MAX))
     }
 
     /// The full statistics of `r` when it passes [`SymmetryCriteria::passes_continuous`].
@@ -423,33 +474,36 @@ impl Ctx<'_> {
         r: &UnitQuaternion<f64>,
         offset: &Vector3<f64>,
     ) -> Option<TestStats> {
-        let s = self.watched_stats(r, offset, true)?;
+        let d = self.watched_distances(r, offset, true)?;
+        let s = self.test.stats_of_distances(d);
         self.opts
             .criteria
             .passes_continuous(&s, self.test.noise_floor, self.abs_floor)
             .then_some(s)
     }
 
-    /// Full statistics over every probe point, or `None` as soon as a [`FailureWatch`] sees
-    /// that the (continuous or discrete) test cannot pass.
-    fn watched_stats(
+    /// The measured distances of every probe point, or `None` as soon as a [`FailureWatch`]
+    /// sees that the (continuous or discrete) test cannot pass; the discrete test's watch
+    /// leaves the close calls to [`Self::settled`].
+    fn watched_distances(
         &self,
         r: &UnitQuaternion<f64>,
         offset: &Vector3<f64>,
         continuous: bool,
-    ) -> Option<TestStats> {
+    ) -> Option<Vec<f64>> {
         let mut watch = FailureWatch::new(
             &self.opts.criteria,
             self.test.noise_floor,
             self.abs_floor,
             self.test.n_probe(),
             continuous,
+            if continuous { 0.0 } else { CLOSE_CALL_MARGIN },
             *self.test.calibration(),
         );
-        let d = self
-            .test
-            .distances_or_give_up(r, offset, WATCH_EVERY, |d| watch.fails(d))?;
-        Some(self.test.stats_of_distances(d))
+        self.test
+            .distances_or_give_up(r, offset, WATCH_EVERY, watch.query_cap(), |d| {
+                watch.fails(d)
+            })
     }
 }
 

@@ -6,7 +6,7 @@
 //! [`SymmetryCriteria::passes_continuous`] (the looser test at generic angles about a surface of
 //! revolution), [`SymmetryCriteria::scaled`] (`--tolerance`) and
 //! [`SymmetryCriteria::continuous_median_limit`]; crate-internal, [`FailureWatch::new`] and
-//! [`FailureWatch::fails`], checked every [`WATCH_EVERY`] probe points by `Ctx::watched_stats`
+//! [`FailureWatch::fails`], checked every [`WATCH_EVERY`] probe points by `Ctx::watched_distances`
 //! (`analysis.rs`). The checks the tests are defined through, [`SymmetryCriteria::checks`] and
 //! [`SymmetryCriteria::continuous_checks`], are in `explain.rs`.
 
@@ -151,7 +151,10 @@ impl SymmetryCriteria {
 /// Counts over a growing distance sample (units of d) that tell, before the sample of `n` points
 /// is complete, that a test of [`SymmetryCriteria`] can no longer pass: each count below only
 /// grows as points are added, and it is compared with its bound plus a point of slack, so a
-/// rotation given up here would fail the exact test on all `n` points too.
+/// rotation given up here would fail the exact test on all `n` points too. With a relative
+/// `slack` > 0 every bound is widened by that share, and a rotation given up fails by more
+/// than it (a margin below −slack): one that fails by less is a close call, which the analysis
+/// decides on a larger sample.
 #[derive(Debug, Clone)]
 pub(super) struct FailureWatch {
     seen: usize,
@@ -181,9 +184,11 @@ impl FailureWatch {
         abs_floor: f64,
         n: usize,
         continuous: bool,
+        slack: f64,
         calibration: DistanceCalibration,
     ) -> Self {
         let nf = n as f64;
+        let widen = 1.0 + slack.max(0.0);
         let (median_limit, lo, hi, min_within, max_moderate) = if continuous {
             (
                 c.continuous_median_limit(floor, abs_floor),
@@ -195,11 +200,11 @@ impl FailureWatch {
         } else {
             let lo = abs_floor.max(0.01);
             (
-                c.median_limit(floor, abs_floor),
+                c.median_limit(floor, abs_floor) * widen,
                 lo,
                 0.04f64.max(lo),
                 c.min_within_4pct,
-                c.max_moderate_share * nf + 1.0,
+                c.max_moderate_share * widen * nf + 1.0,
             )
         };
         FailureWatch {
@@ -212,14 +217,22 @@ impl FailureWatch {
             // n − n/2 points do.
             max_above_median: n - n / 2,
             max_moderate,
-            max_outside: (1.0 - min_within) * nf + 1.0,
-            max_far: c.max_far_share * nf + 1.0,
+            max_outside: (1.0 - min_within) * widen * nf + 1.0,
+            max_far: c.max_far_share * widen * nf + 1.0,
             above_median: 0,
             moderate: 0,
             outside: 0,
             beyond_far: 0,
             calibration,
         }
+    }
+
+    /// The least cap at which the distances given to [`Self::fails`] may be measured: every
+    /// count stays exact or falls short (a capped point reads beyond the band but not beyond
+    /// `far`, nor above a median bound larger than the cap), so the watch still gives up only
+    /// on a certain failure.
+    pub(super) fn query_cap(&self) -> f64 {
+        self.hi.next_up()
     }
 
     /// Takes in the points of `d` not seen yet; true once failure is certain.
@@ -241,3 +254,61 @@ impl FailureWatch {
 
 /// Probe points between two checks of a [`FailureWatch`].
 pub(super) const WATCH_EVERY: usize = 250;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::symmetry::test::stats_of;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The watch gives a rotation up only when the full sample fails by more than its
+        /// slack, also when it sees the distances capped at its `query_cap`: a close call
+        /// (margin within ±slack) is always seen through to the end, and with no slack a
+        /// given-up rotation fails.
+        #[test]
+        fn a_given_up_rotation_fails_by_more_than_the_slack(
+            base in 0.0005f64..0.03,
+            moderate in 0usize..1200,
+            beyond in 0usize..600,
+            far in 0usize..300,
+            floor in 0.0005f64..0.01,
+            abs_floor in 0.0f64..0.02,
+            slack in prop_oneof![Just(0.0), Just(0.1)],
+            seed in 0u64..1000,
+        ) {
+            use rand::{SeedableRng, seq::SliceRandom};
+            let n = 4000;
+            let mut d: Vec<f64> = (0..n)
+                .map(|i| {
+                    let t = i as f64 / n as f64;
+                    if i < far {
+                        0.095 + 0.005 * t
+                    } else if i < far + beyond {
+                        0.041 + 0.05 * t
+                    } else if i < far + beyond + moderate {
+                        0.011 + 0.028 * t
+                    } else {
+                        base * (0.5 + t)
+                    }
+                })
+                .collect();
+            d.shuffle(&mut rand_pcg::Pcg64Mcg::seed_from_u64(seed));
+            let c = SymmetryCriteria::default();
+            let mut watch =
+                FailureWatch::new(&c, floor, abs_floor, n, false, slack, DistanceCalibration::identity());
+            let capped: Vec<f64> = d.iter().map(|&x| x.min(watch.query_cap())).collect();
+            let gave_up = (WATCH_EVERY..n)
+                .step_by(WATCH_EVERY)
+                .any(|k| watch.fails(&capped[..k]));
+            let margin = c
+                .checks(&stats_of(&mut d), floor, abs_floor)
+                .iter()
+                .map(|check| check.margin)
+                .fold(f64::INFINITY, f64::min);
+            if gave_up {
+                prop_assert!(margin < -slack, "given up at margin {margin}, slack {slack}");
+            }
+        }
+    }
+}

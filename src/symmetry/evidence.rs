@@ -31,7 +31,7 @@ impl Ctx<'_> {
     ) -> RotationEvidence {
         let offset = (point - an.centroid) / an.diameter;
         let r = UnitQuaternion::from_axis_angle(axis, angle);
-        let s = self.stats(&r, &offset);
+        let s = self.decision_stats(&r, &offset);
         let screen = self
             .test
             .truncated_mean(&r, &offset, 400, REFINE_CAP, 2.0 * self.refined_max);
@@ -51,7 +51,7 @@ impl Ctx<'_> {
             angle.to_degrees(),
             Some(order),
             "discrete",
-            s.mean,
+            &s,
             checks,
         )
     }
@@ -101,7 +101,7 @@ impl Ctx<'_> {
             angle.to_degrees(),
             None,
             "continuous",
-            s.mean,
+            &s,
             checks,
         )
     }

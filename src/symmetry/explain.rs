@@ -135,19 +135,23 @@ pub struct RotationEvidence {
     pub margin: f64,
     /// Mean distance of the moved surface, units of d.
     pub mean: f64,
+    /// The points the statistics were taken over: the probe (4 000 by default), or for a close
+    /// call of the discrete test the probe pooled with moved target points (about four times
+    /// as many).
+    pub n_points: usize,
     /// Every check.
     pub checks: Vec<CriterionCheck>,
 }
 
 impl RotationEvidence {
-    /// The evidence of one rotation from its checks.
+    /// The evidence of one rotation from the statistics `s` its checks were made on.
     pub fn new(
         axis: [f64; 3],
         point: [f64; 3],
         angle_deg: f64,
         order: Option<u32>,
         test: &'static str,
-        mean: f64,
+        s: &TestStats,
         checks: Vec<CriterionCheck>,
     ) -> Self {
         let rejected_by: Vec<&'static str> = checks
@@ -168,7 +172,8 @@ impl RotationEvidence {
             accepted: rejected_by.is_empty(),
             rejected_by,
             margin: if margin.is_finite() { margin } else { 0.0 },
-            mean,
+            mean: s.mean,
+            n_points: s.sorted.len(),
             checks,
         }
     }

@@ -382,29 +382,81 @@ impl SymmetryTest {
     /// [`Self::distances`] over every probe point, checked as it goes: after each `every` points
     /// `give_up` sees the distances so far, and the computation stops with `None` as soon as it
     /// returns true (a rotation whose failure is already certain needs no more queries).
+    ///
+    /// `give_up` sees the distances capped at `watch_cap`: a query bounded closer walks less of
+    /// the tree, and the points far off the surface are mostly a failing rotation's. Once the
+    /// rotation has survived, the points that reached the cap are measured again up to
+    /// [`DISTANCE_CAP`], so the result is exactly [`Self::distances`]'s.
     pub fn distances_or_give_up(
         &self,
         r: &UnitQuaternion<f64>,
         offset: &Vector3<f64>,
         every: usize,
+        watch_cap: f64,
         mut give_up: impl FnMut(&[f64]) -> bool,
     ) -> Option<Vec<f64>> {
         let m = r.to_rotation_matrix().matrix().cast::<f32>();
         let o = offset.cast::<f32>();
         let shift = o - m * o;
         let every = every.max(1);
+        let watch_cap = watch_cap.min(DISTANCE_CAP);
         let mut d = Vec::with_capacity(self.probe.len());
         for chunk in self.probe.chunks(every) {
             d.extend(
                 chunk
                     .iter()
-                    .map(|p| self.nearest_capped(&(m * p + shift), DISTANCE_CAP)),
+                    .map(|p| self.nearest_capped(&(m * p + shift), watch_cap)),
             );
             if d.len() < self.probe.len() && give_up(&d) {
                 return None;
             }
         }
+        if watch_cap < DISTANCE_CAP {
+            for (x, p) in d.iter_mut().zip(&self.probe) {
+                if *x >= watch_cap {
+                    *x = self.nearest_capped(&(m * p + shift), DISTANCE_CAP);
+                }
+            }
+        }
         Some(d)
+    }
+
+    /// A second sample for a close call: the nearest-target distances (as measured, like
+    /// [`Self::distances`]) of up to `n` target points, spread evenly over the target, after
+    /// the rotation `r` about the line through `center + offset`.
+    ///
+    /// A target point moved far from where it was meets the other target points as an
+    /// independent probe point would, so these distances have the probe's distribution and the
+    /// two samples can be pooled. A point the rotation moves by less than
+    /// [`Self::self_match_radius`] (one near the axis line) would find itself, at a distance
+    /// no probe point sees, and is left out.
+    pub fn target_distances(
+        &self,
+        r: &UnitQuaternion<f64>,
+        offset: &Vector3<f64>,
+        n: usize,
+    ) -> Vec<f64> {
+        let m = r.to_rotation_matrix().matrix().cast::<f32>();
+        let o = offset.cast::<f32>();
+        let shift = o - m * o;
+        let (len, n) = (self.target.len(), n.min(self.target.len()));
+        let radius2 = self.self_match_radius().powi(2) as f32;
+        (0..n)
+            .map(|k| Vector3::from(self.target[k * len / n]))
+            .filter_map(|t| {
+                let moved = m * t + shift;
+                ((moved - t).norm_squared() >= radius2)
+                    .then(|| self.nearest_capped(&moved, DISTANCE_CAP))
+            })
+            .collect()
+    }
+
+    /// How far (units of d) a rotation must move a target point for
+    /// [`Self::target_distances`] to count it: twice the sampling's p95 spacing, at least 1 % d.
+    /// Beyond it the point's own position is seldom its nearest target, and when it is, it is
+    /// a sample of the surface like any other.
+    pub fn self_match_radius(&self) -> f64 {
+        (2.0 * self.spacing_floor).max(0.01)
     }
 
     /// Mean distance of the unmoved probe (what any rotation's residual is compared with).
@@ -814,5 +866,33 @@ mod line_step_tests {
         }
         assert!(dir.z > 0.3f64.to_radians().cos(), "{dir:?}");
         assert!(offset.norm() < 0.002, "{offset:?}");
+    }
+}
+
+#[cfg(test)]
+mod target_distances_tests {
+    use super::*;
+    use crate::mesh::shapes;
+    use approx::assert_relative_eq;
+
+    /// Moved by a true symmetry, target points meet the other target points as probe points
+    /// do, so a close call may pool the two samples; a point the rotation leaves in place would
+    /// find itself, and is left out.
+    #[test]
+    fn target_points_moved_by_a_true_symmetry_land_like_probe_points() {
+        let cube = shapes::cuboid(10.0, 10.0, 10.0, 4);
+        let (c, _) = cube.centroid();
+        let test = SymmetryTest::new(&cube, c, cube.diameter(), 20_000, 4_000, 3);
+        let zero = Vector3::zeros();
+        let identity = UnitQuaternion::identity();
+        assert!(test.target_distances(&identity, &zero, 6_000).is_empty());
+        let quarter =
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2);
+        let probe = stats_of(&mut test.distances(&quarter, &zero, usize::MAX));
+        let target = stats_of(&mut test.target_distances(&quarter, &zero, 6_000));
+        // Only the points near the axis, where it pierces the top and bottom faces, are left out.
+        assert!(target.sorted.len() > 5_800, "{}", target.sorted.len());
+        assert_relative_eq!(target.median, probe.median, max_relative = 0.15);
+        assert_relative_eq!(target.within_1pct, probe.within_1pct, epsilon = 0.02);
     }
 }

@@ -203,6 +203,32 @@ fn obj21_near_flip_is_not_hidden_by_vertex_noise() {
     assert_eq!(b.category, Category::Discrete, "{:?}", b.near_symmetries);
 }
 
+/// Obj 21's near-flip lies within the sampling scatter of the 8 % bound on `beyond_4pct_share`:
+/// on the 200 000-point clouds of seeds 102 and 112 one draw of 4 000 probe points read 0.0765
+/// and 0.080 and the flip passed (margins +0.044 and 0.000). A close call is now decided on four
+/// times the sample (`Ctx::settled`), where the flip fails; its explanation says so. Obj 11's
+/// true flip, on the same clouds, still passes.
+#[test]
+fn obj21_near_flip_is_not_passed_by_one_lucky_draw() {
+    for seed in [102, 112] {
+        let cloud = Perturbation::Cloud(200_000, 0.0);
+        let a = analysed_variant(cloud, seed, 21);
+        assert_eq!(
+            a.category,
+            Category::Asymmetric,
+            "seed {seed}: {:?}",
+            a.axes
+        );
+        let b = analysed_variant(cloud, seed, 11);
+        assert_eq!(
+            b.category,
+            Category::Discrete,
+            "seed {seed}: {:?}",
+            b.near_symmetries
+        );
+    }
+}
+
 /// A point cloud's centre is the mean of its points, which T-LESS obj 12's surface pulls 1.4 % d
 /// off its 2-fold axis (its volume centroid is 0.6 % d off). Refined through that point, the
 /// axis tilts 3° to compensate and the half-turn fails; an ICP on the whole line
