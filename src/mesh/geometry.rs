@@ -440,9 +440,33 @@ fn to_parry_points(points: &[Point3<f64>]) -> Vec<ParryVector> {
         .collect()
 }
 
+/// Above this many points [`hull_vertices`] splits its input in two.
+const HULL_SPLIT_ABOVE: usize = 16_384;
+
 /// The vertices of the convex hull of `points`, or `None` when parry3d cannot build one (fewer
 /// than 4 points, all coplanar) and every point must be compared.
+///
+/// A large input is split in two halves whose hulls are built (in parallel) and then merged:
+/// the hull of the halves' hull vertices. Every vertex of the whole hull is a vertex of its
+/// half's hull, so the result is the same hull. parry3d's quickhull zeroes a workspace as
+/// long as its input for every point it adds (`fix_silhouette_topology`), so its time grows
+/// with input size × hull size: on a 200 000-point cloud that was a quarter of the analysis.
 fn hull_vertices(points: &[Point3<f64>]) -> Option<Vec<Point3<f64>>> {
+    if points.len() > HULL_SPLIT_ABOVE {
+        let (a, b) = points.split_at(points.len() / 2);
+        // A half without a hull (degenerate) keeps all its points: only interior points are
+        // ever dropped before the merge.
+        let (ha, hb) = rayon::join(
+            || hull_vertices(a).unwrap_or_else(|| a.to_vec()),
+            || hull_vertices(b).unwrap_or_else(|| b.to_vec()),
+        );
+        return quickhull([ha, hb].concat().as_slice());
+    }
+    quickhull(points)
+}
+
+/// parry3d's convex hull of `points`, as its vertices; `None` as for [`hull_vertices`].
+fn quickhull(points: &[Point3<f64>]) -> Option<Vec<Point3<f64>>> {
     let input = to_parry_points(points);
     // parry3d reports degenerate input as an error, but near-degenerate input has made its
     // quickhull panic in the past; a failed hull only costs the exact fallback.
@@ -693,6 +717,28 @@ mod tests {
             }
         }
         assert_relative_eq!(cloud.diameter(), brute.sqrt(), epsilon = 1e-12);
+    }
+
+    /// Splitting a large input (the hulls of its halves, then the hull of their vertices) gives
+    /// the hull of every point: a noisy ellipsoid shell, whose hull has thousands of vertices.
+    #[test]
+    fn split_hull_is_the_hull_of_every_point() {
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(5);
+        let points: Vec<Point3<f64>> = crate::so3::fibonacci_sphere(3 * HULL_SPLIT_ABOVE)
+            .into_iter()
+            .map(|d| {
+                let r = 1.0 + 0.01 * rng.random::<f64>();
+                Point3::new(r * d.x, 0.8 * r * d.y, 0.5 * r * d.z)
+            })
+            .collect();
+        let sorted = |v: Vec<Point3<f64>>| {
+            let mut v: Vec<[f64; 3]> = v.iter().map(|p| [p.x, p.y, p.z]).collect();
+            v.sort_by(|a, b| a.partial_cmp(b).expect("finite"));
+            v
+        };
+        let split = sorted(hull_vertices(&points).expect("hull"));
+        assert!(split.len() > 1000, "{} hull vertices", split.len());
+        assert_eq!(split, sorted(quickhull(&points).expect("hull")));
     }
 
     #[test]
