@@ -12,7 +12,7 @@
 //! `closure.rs` (group closure and category) and `evidence.rs` (`--explain`).
 
 use super::criteria::{FailureWatch, SymmetryCriteria, WATCH_EVERY};
-use super::explain::RotationEvidence;
+use super::explain::{CriterionCheck, RotationEvidence};
 use super::refine::AxisLine;
 use super::test::{SymmetryTest, TestStats};
 use super::{Category, SymmetrySet};
@@ -441,13 +441,11 @@ impl Ctx<'_> {
         mut d: Vec<f64>,
     ) -> TestStats {
         let s = self.test.stats_of_distances(d.clone());
-        let margin = self
-            .opts
-            .criteria
-            .checks(&s, self.test.noise_floor, self.abs_floor)
-            .iter()
-            .map(|c| c.margin)
-            .fold(f64::INFINITY, f64::min);
+        let margin = CriterionCheck::smallest_margin(&self.opts.criteria.checks(
+            &s,
+            self.test.noise_floor,
+            self.abs_floor,
+        ));
         if margin.abs() >= CLOSE_CALL_MARGIN {
             return s;
         }

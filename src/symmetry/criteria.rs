@@ -258,6 +258,7 @@ pub(super) const WATCH_EVERY: usize = 250;
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::symmetry::explain::CriterionCheck;
     use crate::symmetry::test::stats_of;
     use proptest::prelude::*;
 
@@ -301,11 +302,8 @@ mod tests {
             let gave_up = (WATCH_EVERY..n)
                 .step_by(WATCH_EVERY)
                 .any(|k| watch.fails(&capped[..k]));
-            let margin = c
-                .checks(&stats_of(&mut d), floor, abs_floor)
-                .iter()
-                .map(|check| check.margin)
-                .fold(f64::INFINITY, f64::min);
+            let margin =
+                CriterionCheck::smallest_margin(&c.checks(&stats_of(&mut d), floor, abs_floor));
             if gave_up {
                 prop_assert!(margin < -slack, "given up at margin {margin}, slack {slack}");
             }

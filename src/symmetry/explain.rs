@@ -54,6 +54,15 @@ impl CriterionCheck {
     pub fn holds(&self) -> bool {
         self.value <= self.bound
     }
+
+    /// The smallest margin of `checks`: how far their decision is from flipping (infinite for
+    /// no checks).
+    pub fn smallest_margin(checks: &[CriterionCheck]) -> f64 {
+        checks
+            .iter()
+            .map(|c| c.margin)
+            .fold(f64::INFINITY, f64::min)
+    }
 }
 
 impl SymmetryCriteria {
@@ -159,10 +168,7 @@ impl RotationEvidence {
             .filter(|c| !c.holds())
             .map(|c| c.criterion)
             .collect();
-        let margin = checks
-            .iter()
-            .map(|c| c.margin)
-            .fold(f64::INFINITY, f64::min);
+        let margin = CriterionCheck::smallest_margin(&checks);
         RotationEvidence {
             axis,
             point,

@@ -17,7 +17,7 @@ use super::local;
 use crate::mesh::Mesh;
 use crate::so3::kdtree::KdTree;
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
-use nalgebra::{Point3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Point3, UnitQuaternion, Vector3};
 
 /// Precomputed target tree and probe samples for one object.
 pub struct SymmetryTest {
@@ -146,9 +146,7 @@ impl SymmetryTest {
         inlier: f64,
     ) -> impl Iterator<Item = (&'a Vector3<f32>, Vector3<f32>, Vector3<f32>)> + 'a {
         let r = UnitQuaternion::from_axis_angle(axis, angle_rad);
-        let m = r.to_rotation_matrix().matrix().cast::<f32>();
-        let o = offset.cast::<f32>();
-        let shift = o - m * o;
+        let (m, shift) = turn_about_line(&r, offset);
         self.probe.iter().take(n).filter_map(move |p| {
             let q = m * p + shift;
             let (_, item) = self.nearest_within(&q, inlier)?;
@@ -369,9 +367,7 @@ impl SymmetryTest {
     /// rotation `r` about the line through `center + offset` (offset in units of the diameter),
     /// as measured (the statistics calibrate them, [`Self::stats_of_distances`]).
     pub fn distances(&self, r: &UnitQuaternion<f64>, offset: &Vector3<f64>, n: usize) -> Vec<f64> {
-        let m = r.to_rotation_matrix().matrix().cast::<f32>();
-        let o = offset.cast::<f32>();
-        let shift = o - m * o;
+        let (m, shift) = turn_about_line(r, offset);
         self.probe
             .iter()
             .take(n)
@@ -395,9 +391,7 @@ impl SymmetryTest {
         watch_cap: f64,
         mut give_up: impl FnMut(&[f64]) -> bool,
     ) -> Option<Vec<f64>> {
-        let m = r.to_rotation_matrix().matrix().cast::<f32>();
-        let o = offset.cast::<f32>();
-        let shift = o - m * o;
+        let (m, shift) = turn_about_line(r, offset);
         let every = every.max(1);
         let watch_cap = watch_cap.min(DISTANCE_CAP);
         let mut d = Vec::with_capacity(self.probe.len());
@@ -436,9 +430,7 @@ impl SymmetryTest {
         offset: &Vector3<f64>,
         n: usize,
     ) -> Vec<f64> {
-        let m = r.to_rotation_matrix().matrix().cast::<f32>();
-        let o = offset.cast::<f32>();
-        let shift = o - m * o;
+        let (m, shift) = turn_about_line(r, offset);
         let (len, n) = (self.target.len(), n.min(self.target.len()));
         let radius2 = self.self_match_radius().powi(2) as f32;
         (0..n)
@@ -505,9 +497,7 @@ impl SymmetryTest {
         cap: f64,
         abort: f64,
     ) -> Result<f64, f64> {
-        let m = r.to_rotation_matrix().matrix().cast::<f32>();
-        let o = offset.cast::<f32>();
-        let shift = o - m * o;
+        let (m, shift) = turn_about_line(r, offset);
         let n = n.min(self.probe.len()).max(1);
         let budget = abort * n as f64;
         let mut sum = 0.0;
@@ -701,6 +691,14 @@ pub struct SlipShares {
 
 /// Largest share of a point cloud that goes to the probe.
 const CLOUD_PROBE_SHARE: usize = 3;
+
+/// The rotation `r` about the line through `center + offset` as it acts on points relative to
+/// `center` (units of d, the probe's and target's frame): x ↦ m x + shift.
+fn turn_about_line(r: &UnitQuaternion<f64>, offset: &Vector3<f64>) -> (Matrix3<f32>, Vector3<f32>) {
+    let m = r.to_rotation_matrix().matrix().cast::<f32>();
+    let o = offset.cast::<f32>();
+    (m, o - m * o)
+}
 
 /// The split of a point cloud into target and probe: a seeded shuffle, the first
 /// min(`n_probe`, n/3) points the probe, the rest (at most `n_target`, the size of a mesh's

@@ -204,10 +204,10 @@ fn obj21_near_flip_is_not_hidden_by_vertex_noise() {
 }
 
 /// Obj 21's near-flip lies within the sampling scatter of the 8 % bound on `beyond_4pct_share`:
-/// on the 200 000-point clouds of seeds 102 and 112 one draw of 4 000 probe points read 0.0765
-/// and 0.080 and the flip passed (margins +0.044 and 0.000). A close call is now decided on four
-/// times the sample (`Ctx::settled`), where the flip fails; its explanation says so. Obj 11's
-/// true flip, on the same clouds, still passes.
+/// on the 200 000-point clouds of seeds 102 and 112 one draw of 4 000 probe points read 0.080
+/// and 0.0765 and the flip passed (margins 0.000 and +0.044). A close call is now decided on four
+/// times the sample (`Ctx::settled`), where the flip fails. Obj 11's true flip, on the same
+/// clouds, still passes.
 #[test]
 fn obj21_near_flip_is_not_passed_by_one_lucky_draw() {
     for seed in [102, 112] {
