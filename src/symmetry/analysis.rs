@@ -386,6 +386,8 @@ pub(super) const REFINE_PROBES: usize = 800;
 /// Distances are capped at this (units of d) in a refinement's truncated mean and in the cheap
 /// first test of [`Ctx::pass_stats`].
 pub(super) const REFINE_CAP: f64 = 0.03;
+/// Probe points of the cheap first test of [`Ctx::pass_stats`].
+pub(super) const CHEAP_PROBES: usize = 400;
 
 /// A discrete test whose margin lies within ± this of the bounds is a close call
 /// ([`Ctx::settled`]). A share near the 8 % bound of `beyond_4pct_share` scatters by
@@ -413,15 +415,19 @@ impl Ctx<'_> {
         r: &UnitQuaternion<f64>,
         offset: &Vector3<f64>,
     ) -> Option<TestStats> {
-        // Cheap rejection first: a clear non-symmetry needs only a few hundred probe points.
-        if self
-            .test
-            .truncated_mean(r, offset, 400, REFINE_CAP, 2.0 * self.refined_max)
-            > 1.5 * self.refined_max
-        {
+        // Cheap rejection first: a clear non-symmetry needs only a few hundred probe points,
+        // whose measurements the full test then goes on from.
+        let first = self.test.capped_distances_below(
+            r,
+            offset,
+            CHEAP_PROBES,
+            REFINE_CAP,
+            2.0 * self.refined_max,
+        )?;
+        if first.iter().sum::<f64>() / first.len().max(1) as f64 > 1.5 * self.refined_max {
             return None;
         }
-        let d = self.watched_distances(r, offset, false)?;
+        let d = self.watched_distances(r, offset, false, (&first, REFINE_CAP))?;
         let s = self.settled(r, offset, d);
         self.opts
             .criteria
@@ -472,7 +478,7 @@ impl Ctx<'_> {
         r: &UnitQuaternion<f64>,
         offset: &Vector3<f64>,
     ) -> Option<TestStats> {
-        let d = self.watched_distances(r, offset, true)?;
+        let d = self.watched_distances(r, offset, true, (&[], 0.0))?;
         let s = self.test.stats_of_distances(d);
         self.opts
             .criteria
@@ -482,12 +488,14 @@ impl Ctx<'_> {
 
     /// The measured distances of every probe point, or `None` as soon as a [`FailureWatch`]
     /// sees that the (continuous or discrete) test cannot pass; the discrete test's watch
-    /// leaves the close calls to [`Self::settled`].
+    /// leaves the close calls to [`Self::settled`]. `known`: the first points' distances as
+    /// measured up to a cap ([`SymmetryTest::distances_or_give_up`]).
     fn watched_distances(
         &self,
         r: &UnitQuaternion<f64>,
         offset: &Vector3<f64>,
         continuous: bool,
+        known: (&[f64], f64),
     ) -> Option<Vec<f64>> {
         let mut watch = FailureWatch::new(
             &self.opts.criteria,
@@ -499,7 +507,7 @@ impl Ctx<'_> {
             *self.test.calibration(),
         );
         self.test
-            .distances_or_give_up(r, offset, WATCH_EVERY, watch.query_cap(), |d| {
+            .distances_or_give_up(r, offset, WATCH_EVERY, watch.query_cap(), known, |d| {
                 watch.fails(d)
             })
     }

@@ -151,12 +151,17 @@ impl SymmetryCriteria {
 /// Counts over a growing distance sample (units of d) that tell, before the sample of `n` points
 /// is complete, that a test of [`SymmetryCriteria`] can no longer pass: each count below only
 /// grows as points are added, and it is compared with its bound plus a point of slack, so a
-/// rotation given up here would fail the exact test on all `n` points too. With a relative
+/// rotation given up here would fail the exact test on all `n` points too. It is also given up
+/// when its share so far is beyond doubt above the bound's (the sample is random, and a pass
+/// would take odds below e^−[`HOPELESS_LOG_ODDS`]): a rotation that fails by a wide margin is
+/// then seen through to a few hundred points rather than to the count's bound. With a relative
 /// `slack` > 0 every bound is widened by that share, and a rotation given up fails by more
 /// than it (a margin below −slack): one that fails by less is a close call, which the analysis
 /// decides on a larger sample.
 #[derive(Debug, Clone)]
 pub(super) struct FailureWatch {
+    /// Points of the full sample.
+    n: usize,
     seen: usize,
     median_limit: f64,
     lo: f64,
@@ -208,6 +213,7 @@ impl FailureWatch {
             )
         };
         FailureWatch {
+            n,
             seen: 0,
             median_limit,
             lo,
@@ -245,12 +251,30 @@ impl FailureWatch {
             self.beyond_far += usize::from(x > self.far);
         }
         self.seen = self.seen.max(d.len());
-        self.above_median > self.max_above_median
-            || self.moderate as f64 > self.max_moderate
-            || self.outside as f64 > self.max_outside
-            || self.beyond_far as f64 > self.max_far
+        let counts = [
+            (self.above_median as f64, self.max_above_median as f64),
+            (self.moderate as f64, self.max_moderate),
+            (self.outside as f64, self.max_outside),
+            (self.beyond_far as f64, self.max_far),
+        ];
+        // Certain: a count past its bound only grows. Beyond doubt: the points seen are a random
+        // subset of the n (the probe is drawn i.i.d. and taken in draw order), and their share
+        // exceeds the bound's share by more than Hoeffding's bound for sampling without
+        // replacement allows, P(share seen − share of all n ≥ t) ≤ exp(−2 k t²), at odds of
+        // e^−HOPELESS_LOG_ODDS against a test that would pass.
+        let k = self.seen as f64;
+        let beyond_doubt = (HOPELESS_LOG_ODDS / (2.0 * k)).sqrt();
+        counts.iter().any(|&(count, max)| {
+            count > max || (self.seen < self.n && count / k - max / self.n as f64 >= beyond_doubt)
+        })
     }
 }
+
+/// A [`FailureWatch`] gives a test up, before its failure is certain, when the points seen so
+/// far make a pass less likely than e^−30 ≈ 10⁻¹³: over the ≈ 10⁸ looks of a perturbation-suite
+/// run (5 000 analyses × 400 tests × 15 looks × 4 counts) the chance that any decision differs
+/// from the full sample's is below 10⁻⁴.
+const HOPELESS_LOG_ODDS: f64 = 30.0;
 
 /// Probe points between two checks of a [`FailureWatch`].
 pub(super) const WATCH_EVERY: usize = 250;
@@ -261,6 +285,27 @@ mod tests {
     use crate::symmetry::explain::CriterionCheck;
     use crate::symmetry::test::stats_of;
     use proptest::prelude::*;
+
+    /// A rotation with 40 % of its points beyond 4 % d (the bound, widened by the close-call
+    /// slack, allows 8.8 %) is given up at the first look, 250 points in, where only 100 of the
+    /// 353 points that make its failure certain have been seen: on noisy point clouds most
+    /// failing rotations were measured to 1 000–2 000 points.
+    #[test]
+    fn a_rotation_failing_by_far_is_given_up_at_the_first_look() {
+        let n = 4000;
+        // Two points of every five land 5 % d off: 40 % beyond the band.
+        let d: Vec<f64> = (0..n)
+            .map(|i| if i % 5 < 2 { 0.05 } else { 0.002 })
+            .collect();
+        let c = SymmetryCriteria::default();
+        let mut watch =
+            FailureWatch::new(&c, 0.002, 0.0, n, false, 0.1, DistanceCalibration::identity());
+        assert!(watch.fails(&d[..WATCH_EVERY]));
+        let mut certain_only =
+            FailureWatch::new(&c, 0.002, 0.0, n, false, 0.1, DistanceCalibration::identity());
+        certain_only.n = WATCH_EVERY;
+        assert!(!certain_only.fails(&d[..WATCH_EVERY]));
+    }
 
     proptest! {
         /// The watch gives a rotation up only when the full sample fails by more than its

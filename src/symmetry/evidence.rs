@@ -5,7 +5,7 @@
 //! Entry points: [`Ctx::axis_evidence`] and [`Ctx::near_symmetries`] (with [`RejectedSeed`], the
 //! seeds [`Ctx::search`] gave up on).
 
-use super::analysis::{Ctx, REFINE_CAP, SymmetryAnalysis, SymmetryAxis};
+use super::analysis::{CHEAP_PROBES, Ctx, REFINE_CAP, SymmetryAnalysis, SymmetryAxis};
 use super::explain::{CriterionCheck, RotationEvidence};
 use nalgebra::{Point3, Unit, UnitQuaternion, Vector3};
 use rayon::prelude::*;
@@ -32,9 +32,13 @@ impl Ctx<'_> {
         let offset = (point - an.centroid) / an.diameter;
         let r = UnitQuaternion::from_axis_angle(axis, angle);
         let s = self.decision_stats(&r, &offset);
-        let screen = self
-            .test
-            .truncated_mean(&r, &offset, 400, REFINE_CAP, 2.0 * self.refined_max);
+        let screen = self.test.truncated_mean(
+            &r,
+            &offset,
+            CHEAP_PROBES,
+            REFINE_CAP,
+            2.0 * self.refined_max,
+        );
         let mut checks = vec![CriterionCheck::at_most(
             "screen_mean",
             screen,

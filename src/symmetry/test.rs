@@ -383,23 +383,35 @@ impl SymmetryTest {
     /// the tree, and the points far off the surface are mostly a failing rotation's. Once the
     /// rotation has survived, the points that reached the cap are measured again up to
     /// [`DISTANCE_CAP`], so the result is exactly [`Self::distances`]'s.
+    ///
+    /// `known` holds the first probe points' distances as already measured up to `known_cap`
+    /// ([`Self::capped_distances_below`]): those below it are kept, those at it are measured
+    /// again.
+    #[allow(clippy::too_many_arguments)]
     pub fn distances_or_give_up(
         &self,
         r: &UnitQuaternion<f64>,
         offset: &Vector3<f64>,
         every: usize,
         watch_cap: f64,
+        known: (&[f64], f64),
         mut give_up: impl FnMut(&[f64]) -> bool,
     ) -> Option<Vec<f64>> {
         let (m, shift) = turn_about_line(r, offset);
         let every = every.max(1);
         let watch_cap = watch_cap.min(DISTANCE_CAP);
+        let (known, known_cap) = known;
         let mut d = Vec::with_capacity(self.probe.len());
         for chunk in self.probe.chunks(every) {
+            let first = d.len();
             d.extend(
                 chunk
                     .iter()
-                    .map(|p| self.nearest_capped(&(m * p + shift), watch_cap)),
+                    .enumerate()
+                    .map(|(i, p)| match known.get(first + i) {
+                        Some(&x) if x < known_cap => x,
+                        _ => self.nearest_capped(&(m * p + shift), watch_cap),
+                    }),
             );
             if d.len() < self.probe.len() && give_up(&d) {
                 return None;
@@ -485,6 +497,34 @@ impl SymmetryTest {
     ) -> f64 {
         self.truncated_mean_below(r, offset, n, cap, abort)
             .unwrap_or_else(|partial| partial + abort)
+    }
+
+    /// The first `n` probe points' distances capped at `cap` (what [`Self::truncated_mean`]
+    /// averages), or `None` once their mean can no longer end at or below `abort`: a cheap
+    /// first look whose measurements a fuller test can go on from
+    /// ([`Self::distances_or_give_up`]).
+    pub fn capped_distances_below(
+        &self,
+        r: &UnitQuaternion<f64>,
+        offset: &Vector3<f64>,
+        n: usize,
+        cap: f64,
+        abort: f64,
+    ) -> Option<Vec<f64>> {
+        let (m, shift) = turn_about_line(r, offset);
+        let n = n.min(self.probe.len()).max(1);
+        let budget = abort * n as f64;
+        let mut sum = 0.0;
+        let mut d = Vec::with_capacity(n);
+        for p in self.probe.iter().take(n) {
+            let x = self.nearest_capped(&(m * p + shift), cap);
+            sum += x;
+            if sum > budget {
+                return None;
+            }
+            d.push(x);
+        }
+        Some(d)
     }
 
     /// [`Self::truncated_mean`], or `Err` with the partial mean (the sum so far over `n`) once
