@@ -298,11 +298,19 @@ mod tests {
             .map(|i| if i % 5 < 2 { 0.05 } else { 0.002 })
             .collect();
         let c = SymmetryCriteria::default();
-        let mut watch =
-            FailureWatch::new(&c, 0.002, 0.0, n, false, 0.1, DistanceCalibration::identity());
-        assert!(watch.fails(&d[..WATCH_EVERY]));
-        let mut certain_only =
-            FailureWatch::new(&c, 0.002, 0.0, n, false, 0.1, DistanceCalibration::identity());
+        let new_watch = || {
+            FailureWatch::new(
+                &c,
+                0.002,
+                0.0,
+                n,
+                false,
+                0.1,
+                DistanceCalibration::identity(),
+            )
+        };
+        assert!(new_watch().fails(&d[..WATCH_EVERY]));
+        let mut certain_only = new_watch();
         certain_only.n = WATCH_EVERY;
         assert!(!certain_only.fails(&d[..WATCH_EVERY]));
     }

@@ -1,6 +1,8 @@
 //! The symmetry test: how well a rotated copy of the surface lands on the surface.
 //!
-//! A dense set of area-weighted surface samples is put in a k-d tree (the *target*); a second,
+//! A dense set of area-weighted surface samples is put in two grids and a k-d tree (the
+//! *target*: a query is answered by the 3 × 3 × 3 block of 1 % d cells around it, else by that
+//! of 4 % d cells, else by the tree, each exact where it answers); a second,
 //! independent sample set (the *probe*) is moved by the candidate rotation and each moved probe
 //! point's distance to the nearest target point is taken. Distances are expressed as fractions of
 //! the object's diameter, so every threshold is relative to the object (docs/symmetry-test.md).
@@ -27,6 +29,8 @@ pub struct SymmetryTest {
     pub diameter: f64,
     tree: KdTree<3>,
     grid: NearGrid,
+    /// The target in cells of [`COARSE_GRID_CELL`].
+    coarse_grid: NearGrid,
     target: Vec<[f32; 3]>,
     /// Probe points relative to `center`, in units of the diameter.
     probe: Vec<Vector3<f32>>,
@@ -107,16 +111,33 @@ pub const DISTANCE_CAP: f64 = 0.1;
 /// within about this distance of the surface needs no tree walk.
 const GRID_CELL: f32 = 0.01;
 
+/// Cell size of the second grid (units of d), for the queries that the first one leaves to a
+/// tree walk: a moved probe point one to four [`GRID_CELL`]s off the surface. Its block reaches
+/// at least this far around the query, as far as the caps of the refinement's truncated mean
+/// (`REFINE_CAP`, 3 % d) and of the failure watch (4 % d), so those queries end in one block
+/// scan: nothing nearer than the block's best lies outside the block, and if nothing lies
+/// within the cap the answer is the cap. Noisy 60 000-point clouds sent 45 % of the
+/// refinement's queries to the tree; 0.03 and 0.05 gave less than 0.04.
+const COARSE_GRID_CELL: f32 = 0.04;
+
 impl SymmetryTest {
     /// Distance (units of d) from `q` to the nearest target point, or `cap` when none is closer.
     #[inline]
     fn nearest_capped(&self, q: &Vector3<f32>, cap: f64) -> f64 {
         let r2 = (cap * cap) as f32;
         let qa = [q.x, q.y, q.z];
+        // The fine block first; where it does not settle the query, the coarse block, which
+        // reaches past the caps of the refinement and of the failure watch; the tree last.
         let found = self.grid.nearest_local_distance(&qa).within(
             r2,
             |&d2| d2,
-            |bound2| self.tree.nearest_distance_within(&qa, bound2),
+            |bound2| {
+                self.coarse_grid.nearest_local_distance(&qa).within(
+                    bound2,
+                    |&d2| d2,
+                    |bound2| self.tree.nearest_distance_within(&qa, bound2),
+                )
+            },
         );
         found.map_or(cap, |d2| (d2 as f64).sqrt().min(cap))
     }
@@ -301,6 +322,7 @@ impl SymmetryTest {
             }
         };
         let grid = NearGrid::new(&target_pts, GRID_CELL);
+        let coarse_grid = NearGrid::new(&target_pts, COARSE_GRID_CELL);
         let pca_normals = PCA_RADII.map(|r| local::pca_normals(&tree, &target_pts, &probe, r));
         let face_roughness_deg = median_angle_deg(&probe_normals, &pca_normals[0]);
         let surface_noise = known_noise
@@ -310,6 +332,7 @@ impl SymmetryTest {
             diameter,
             tree,
             grid,
+            coarse_grid,
             target: target_pts,
             probe,
             probe_normals,
@@ -932,5 +955,47 @@ mod target_distances_tests {
         assert!(target.sorted.len() > 5_800, "{}", target.sorted.len());
         assert_relative_eq!(target.median, probe.median, max_relative = 0.15);
         assert_relative_eq!(target.within_1pct, probe.within_1pct, epsilon = 0.02);
+    }
+}
+
+#[cfg(test)]
+mod nearest_tests {
+    use super::*;
+    use crate::mesh::shapes;
+    use crate::so3::kdtree::dist2;
+    use crate::symmetry::analysis::REFINE_CAP;
+    use rand::{Rng, SeedableRng};
+
+    /// The two grids and the tree answer a capped query exactly as a scan of every target point
+    /// does, wherever the query lands: on the surface (the fine block), one to four fine cells
+    /// off it (the coarse block), or farther (the tree, or the bound of the coarse rings).
+    #[test]
+    fn capped_distances_are_the_brute_force_nearest_at_every_cap() {
+        let mesh = shapes::cuboid(30.0, 20.0, 10.0, 6);
+        let (c, _) = mesh.centroid();
+        let test = SymmetryTest::new(&mesh, c, mesh.diameter(), 20_000, 500, 5);
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(9);
+        for p in &test.probe {
+            let off = Vector3::new(
+                rng.random_range(-1.0f32..1.0),
+                rng.random_range(-1.0f32..1.0),
+                rng.random_range(-1.0f32..1.0),
+            ) * rng.random_range(0.0f32..0.15);
+            let q = p + off;
+            let qa = [q.x, q.y, q.z];
+            let best2 = test
+                .target
+                .iter()
+                .map(|t| dist2(t, &qa))
+                .fold(f32::INFINITY, f32::min);
+            for cap in [0.01, REFINE_CAP, 0.04, DISTANCE_CAP] {
+                let expected = if best2 < (cap * cap) as f32 {
+                    (best2 as f64).sqrt().min(cap)
+                } else {
+                    cap
+                };
+                assert_eq!(test.nearest_capped(&q, cap), expected, "{q:?} cap {cap}");
+            }
+        }
     }
 }
