@@ -321,13 +321,15 @@ impl Mesh {
     /// approx::assert_relative_eq!(cube.diameter(), 3.0, epsilon = 1e-12);
     /// ```
     pub fn diameter(&self) -> f64 {
-        let hull = hull_vertices(&self.vertices);
-        let points = hull.as_deref().unwrap_or(&self.vertices);
-        if points.len() <= EXACT_PAIRS_MAX {
+        let (known_sq, candidates) = diameter_candidates(&self.vertices);
+        let hull = hull_vertices(&candidates);
+        let points = hull.as_deref().unwrap_or(&candidates);
+        let found = if points.len() <= EXACT_PAIRS_MAX {
             farthest_pair_exact(points).0.sqrt()
         } else {
             farthest_pair_from_extremes(points)
-        }
+        };
+        found.max(known_sq.sqrt())
     }
 
     /// The principal axes of the surface about `center`, from its exact area-weighted second
@@ -438,6 +440,39 @@ fn to_parry_points(points: &[Point3<f64>]) -> Vec<ParryVector> {
         .iter()
         .map(|p| ParryVector::new(p.x, p.y, p.z))
         .collect()
+}
+
+/// A lower bound on the diameter of `points` (squared: the pair from the point farthest from
+/// the bounding box's centre c to the point farthest from it, so that the bound is a pair's
+/// distance), and the points that can belong to a longer pair: one of |p − q| > D₀ has
+/// |p − c| > D₀ − R, R the largest distance from c, and the other end likewise. On a scan
+/// that leaves the points near its far ends, and the convex hull of 200 000 points is a
+/// quarter of the analysis (parry3d's quickhull: time ∝ input × hull size).
+fn diameter_candidates(points: &[Point3<f64>]) -> (f64, Vec<Point3<f64>>) {
+    let Some(first) = points.first() else {
+        return (0.0, Vec::new());
+    };
+    let farthest_from = |c: &Point3<f64>| {
+        points.iter().fold((0.0f64, *first), |best, p| {
+            let d_sq = (p - c).norm_squared();
+            if d_sq > best.0 { (d_sq, *p) } else { best }
+        })
+    };
+    let (lo, hi) = points
+        .iter()
+        .fold((*first, *first), |(lo, hi), p| (lo.inf(p), hi.sup(p)));
+    let centre = nalgebra::center(&lo, &hi);
+    let (r_sq, end) = farthest_from(&centre);
+    let (known_sq, _) = farthest_from(&end);
+    let r = r_sq.sqrt();
+    // Rounding of the norms is far below this slack; a point kept in excess costs nothing.
+    let keep_beyond = known_sq.sqrt() - r - 1e-9 * r;
+    let candidates = points
+        .iter()
+        .filter(|p| (*p - centre).norm() >= keep_beyond)
+        .copied()
+        .collect();
+    (known_sq, candidates)
 }
 
 /// Above this many points [`hull_vertices`] splits its input in two.
@@ -695,6 +730,37 @@ mod tests {
         ];
         for (got, want) in moments.iter().zip(expected) {
             assert_relative_eq!(*got, want, epsilon = 1e-9);
+        }
+    }
+
+    proptest::proptest! {
+        /// Leaving out the points that cannot end a pair longer than the first pair found
+        /// loses no longest pair: round, flat and elongated clouds, and clouds of a few points.
+        #[test]
+        fn the_diameter_of_the_candidates_is_the_brute_force_diameter(
+            n in 1usize..400,
+            extent in proptest::array::uniform3(0.01f64..10.0),
+            on_shell in proptest::bool::ANY,
+            seed in 0u64..10_000,
+        ) {
+            let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+            let points: Vec<Point3<f64>> = (0..n)
+                .map(|_| {
+                    let mut v = Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0));
+                    if on_shell {
+                        v = v.try_normalize(1e-9).unwrap_or_else(Vector3::x);
+                    }
+                    Point3::from(v.component_mul(&Vector3::from(extent)))
+                })
+                .collect();
+            let mut brute = 0.0f64;
+            for (i, p) in points.iter().enumerate() {
+                for q in &points[i + 1..] {
+                    brute = brute.max((p - q).norm_squared());
+                }
+            }
+            let cloud = Mesh::from_parts("cloud", points, Vec::new());
+            proptest::prop_assert_eq!(cloud.diameter(), brute.sqrt());
         }
     }
 
