@@ -2,7 +2,7 @@
 //! that vertex noise and point clouds do not destroy, and the surface noise as the scatter of the
 //! samples about a fitted quadric (issue 9). Lengths are in units of the diameter.
 //!
-//! Entry points: [`pca_normals`] (one normal per query point, over a ball of a given radius) and
+//! Entry points: [`pca_normals_at`] (one normal per query point over a ball of each given radius) and
 //! [`quadric_noise`] (the median scatter over a subset of query points).
 
 use crate::so3::kdtree::KdTree;
@@ -23,21 +23,52 @@ fn neighbours(
     radius: f64,
     out: &mut Vec<Vector3<f64>>,
 ) {
+    let mut ball = Vec::new();
+    ball_around(tree, q, radius, &mut ball);
+    neighbours_in(tree, target, q, &ball, radius, out);
+}
+
+/// Every target point within `radius` of `q` but a copy of `q` itself, with its squared
+/// distance, in the tree's visiting order.
+fn ball_around(
+    tree: &KdTree<3>,
+    q: &Vector3<f32>,
+    radius: f64,
+    out: &mut Vec<(f32, Vector3<f64>)>,
+) {
     out.clear();
-    let qa = [q.x, q.y, q.z];
     let pts = tree.points();
-    let as_vec = |p: &[f32; 3]| Vector3::new(p[0] as f64, p[1] as f64, p[2] as f64);
     let r2 = (radius * radius) as f32;
-    tree.visit_within(&qa, r2, |pos, d2| {
+    tree.visit_within(&[q.x, q.y, q.z], r2, |pos, d2| {
         if d2 > 1e-14
             && let Some(p) = pts.get(pos)
         {
-            out.push(as_vec(p));
+            out.push((d2, as_vec(p)));
         }
     });
+}
+
+fn as_vec(p: &[f32; 3]) -> Vector3<f64> {
+    Vector3::new(p[0] as f64, p[1] as f64, p[2] as f64)
+}
+
+/// [`neighbours`] within `radius` from `ball`, the ball of a radius at least as large: a
+/// smaller ball's visit reaches the same points in the same order (the walk's bounds do not
+/// depend on the radius), so the list is the one [`neighbours`] makes.
+fn neighbours_in(
+    tree: &KdTree<3>,
+    target: &[[f32; 3]],
+    q: &Vector3<f32>,
+    ball: &[(f32, Vector3<f64>)],
+    radius: f64,
+    out: &mut Vec<Vector3<f64>>,
+) {
+    let r2 = (radius * radius) as f32;
+    out.clear();
+    out.extend(ball.iter().filter(|(d2, _)| *d2 <= r2).map(|(_, p)| *p));
     if out.len() < MIN_NEIGHBOURS {
         let mut near: Vec<(f32, u32)> = Vec::new();
-        tree.nearest_n(&qa, MIN_NEIGHBOURS + 1, &mut near);
+        tree.nearest_n(&[q.x, q.y, q.z], MIN_NEIGHBOURS + 1, &mut near);
         out.clear();
         out.extend(
             near.iter()
@@ -69,24 +100,50 @@ fn local_frame(
 /// under any such smoothing (the ball about a point is mirror-symmetric about its meridian
 /// plane), while noise tilts them the less the more of the surface the ball holds. A point with
 /// too few neighbours gets the zero vector (it never counts as slipping).
+#[cfg(test)]
 pub(crate) fn pca_normals(
     tree: &KdTree<3>,
     target: &[[f32; 3]],
     queries: &[Vector3<f32>],
     radius: f64,
 ) -> Vec<Vector3<f32>> {
-    queries
+    let [normals] = pca_normals_at(tree, target, queries, [radius]);
+    normals
+}
+
+/// [`pca_normals`] over each of `radii`, from one visit of the tree per query point, at the
+/// largest radius ([`neighbours_in`]): the same normals as one call per radius.
+pub(crate) fn pca_normals_at<const K: usize>(
+    tree: &KdTree<3>,
+    target: &[[f32; 3]],
+    queries: &[Vector3<f32>],
+    radii: [f64; K],
+) -> [Vec<Vector3<f32>>; K] {
+    let widest = radii.iter().copied().fold(0.0, f64::max);
+    let per_query: Vec<[Vector3<f32>; K]> = queries
         .par_iter()
-        .map_init(Vec::new, |buf, q| {
-            neighbours(tree, target, q, radius, buf);
-            local_frame(buf)
-                .map(|(_, eig)| {
-                    let imin = eig.eigenvalues.imin();
-                    eig.eigenvectors.column(imin).into_owned().cast::<f32>()
+        .map_init(
+            || (Vec::new(), Vec::new()),
+            |(ball, buf), q| {
+                ball_around(tree, q, widest, ball);
+                radii.map(|r| {
+                    neighbours_in(tree, target, q, ball, r, buf);
+                    pca_normal(buf)
                 })
-                .unwrap_or_else(Vector3::zeros)
+            },
+        )
+        .collect();
+    std::array::from_fn(|k| per_query.iter().map(|n| n[k]).collect())
+}
+
+/// The least-variance direction of `pts` (zero for fewer than 3).
+fn pca_normal(pts: &[Vector3<f64>]) -> Vector3<f32> {
+    local_frame(pts)
+        .map(|(_, eig)| {
+            let imin = eig.eigenvalues.imin();
+            eig.eigenvectors.column(imin).into_owned().cast::<f32>()
         })
-        .collect()
+        .unwrap_or_else(Vector3::zeros)
 }
 
 /// Least-squares scatter (RMS residual, units of d) of `pts` about the quadric height field

@@ -36,7 +36,7 @@ pub struct SymmetryTest {
     probe: Vec<Vector3<f32>>,
     /// Face normals of the probe points (empty for point clouds).
     probe_normals: Vec<Vector3<f32>>,
-    /// PCA normals of the probe points over [`PCA_RADII`] ([`super::local::pca_normals`]).
+    /// PCA normals of the probe points over [`PCA_RADII`] ([`super::local::pca_normals_at`]).
     pca_normals: [Vec<Vector3<f32>>; 3],
     /// Median angle (degrees) between a probe point's face normal and its fine PCA normal: ≈ 0
     /// on a clean mesh, the noise's tilt on a noisy one (0 for a point cloud).
@@ -323,7 +323,7 @@ impl SymmetryTest {
         };
         let grid = NearGrid::new(&target_pts, GRID_CELL);
         let coarse_grid = NearGrid::new(&target_pts, COARSE_GRID_CELL);
-        let pca_normals = PCA_RADII.map(|r| local::pca_normals(&tree, &target_pts, &probe, r));
+        let pca_normals = local::pca_normals_at(&tree, &target_pts, &probe, PCA_RADII);
         let face_roughness_deg = median_angle_deg(&probe_normals, &pca_normals[0]);
         let surface_noise = known_noise
             .unwrap_or_else(|| local::quadric_noise(&tree, &target_pts, &probe, FINE_RADIUS));
