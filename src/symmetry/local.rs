@@ -251,6 +251,28 @@ mod tests {
         }
     }
 
+    /// Filtered from the widest ball, each radius's neighbours are those of its own visit,
+    /// in the same order: the normals are bit-identical, the sparse ones (the nearest-16
+    /// fallback) included.
+    #[test]
+    fn normals_from_the_widest_ball_are_those_of_one_visit_per_radius() {
+        let pts = sphere(5_000, |i| 0.002 * ((i * 7919) % 5) as f32);
+        let (tree, target) = tree_of(&pts);
+        let radii = [0.01, 0.04, 0.08];
+        let at = pca_normals_at(&tree, &target, &pts[..300], radii);
+        let mut buf = Vec::new();
+        for (k, &r) in radii.iter().enumerate() {
+            let one_by_one: Vec<Vector3<f32>> = pts[..300]
+                .iter()
+                .map(|q| {
+                    neighbours(&tree, &target, q, r, &mut buf);
+                    pca_normal(&buf)
+                })
+                .collect();
+            assert_eq!(at[k], one_by_one, "radius {r}");
+        }
+    }
+
     #[test]
     fn quadric_noise_is_zero_on_a_clean_sphere_and_tracks_the_noise() {
         let clean = sphere(20_000, |_| 0.0);
