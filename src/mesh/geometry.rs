@@ -446,8 +446,9 @@ fn to_parry_points(points: &[Point3<f64>]) -> Vec<ParryVector> {
 /// the bounding box's centre c to the point farthest from it, so that the bound is a pair's
 /// distance), and the points that can belong to a longer pair: one of |p − q| > D₀ has
 /// |p − c| > D₀ − R, R the largest distance from c, and the other end likewise. On a scan
-/// that leaves the points near its far ends, and the convex hull of 200 000 points is a
-/// quarter of the analysis (parry3d's quickhull: time ∝ input × hull size).
+/// that leaves the points near its far ends: the hull of all 200 000 points of a noisy scan
+/// was 8 % of its analysis, even split in halves (parry3d's quickhull: time ∝ input × hull
+/// size).
 fn diameter_candidates(points: &[Point3<f64>]) -> (f64, Vec<Point3<f64>>) {
     let Some(first) = points.first() else {
         return (0.0, Vec::new());

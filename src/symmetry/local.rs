@@ -95,11 +95,7 @@ fn local_frame(
     Some((mean, cov.symmetric_eigen()))
 }
 
-/// The PCA normal of each query point: the least-variance direction of its neighbours within
-/// `radius` (units of d). A surface of revolution keeps its normals perpendicular to the motion
-/// under any such smoothing (the ball about a point is mirror-symmetric about its meridian
-/// plane), while noise tilts them the less the more of the surface the ball holds. A point with
-/// too few neighbours gets the zero vector (it never counts as slipping).
+/// [`pca_normals_at`] over one radius.
 #[cfg(test)]
 pub(crate) fn pca_normals(
     tree: &KdTree<3>,
@@ -111,8 +107,14 @@ pub(crate) fn pca_normals(
     normals
 }
 
-/// [`pca_normals`] over each of `radii`, from one visit of the tree per query point, at the
-/// largest radius ([`neighbours_in`]): the same normals as one call per radius.
+/// The PCA normal of each query point over each of `radii` (units of d): the least-variance
+/// direction of its neighbours within the radius. A surface of revolution keeps its normals
+/// perpendicular to the motion under any such smoothing (the ball about a point is
+/// mirror-symmetric about its meridian plane), while noise tilts them the less the more of the
+/// surface the ball holds. A point with too few neighbours gets the zero vector (it never
+/// counts as slipping). The tree is visited once per query point, at the largest radius, and
+/// the smaller balls are filtered from it ([`neighbours_in`]): the same normals as one visit
+/// per radius.
 pub(crate) fn pca_normals_at<const K: usize>(
     tree: &KdTree<3>,
     target: &[[f32; 3]],
