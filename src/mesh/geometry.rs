@@ -321,7 +321,9 @@ impl Mesh {
     /// approx::assert_relative_eq!(cube.diameter(), 3.0, epsilon = 1e-12);
     /// ```
     pub fn diameter(&self) -> f64 {
-        let (known_sq, candidates) = diameter_candidates(&self.vertices);
+        let (lo, hi) = self.bounding_box();
+        let (known_sq, candidates) =
+            diameter_candidates(&self.vertices, &nalgebra::center(&lo, &hi));
         let hull = hull_vertices(&candidates);
         let points = hull.as_deref().unwrap_or(&candidates);
         let found = if points.len() <= EXACT_PAIRS_MAX {
@@ -443,13 +445,13 @@ fn to_parry_points(points: &[Point3<f64>]) -> Vec<ParryVector> {
 }
 
 /// A lower bound on the diameter of `points` (squared: the pair from the point farthest from
-/// the bounding box's centre c to the point farthest from it, so that the bound is a pair's
+/// `centre` c, their bounding box's centre, to the point farthest from it, so that the bound is a pair's
 /// distance), and the points that can belong to a longer pair: one of |p − q| > D₀ has
 /// |p − c| > D₀ − R, R the largest distance from c, and the other end likewise. On a scan
 /// that leaves the points near its far ends: the hull of all 200 000 points of a noisy scan
 /// was 8 % of its analysis, even split in halves (parry3d's quickhull: time ∝ input × hull
 /// size).
-fn diameter_candidates(points: &[Point3<f64>]) -> (f64, Vec<Point3<f64>>) {
+fn diameter_candidates(points: &[Point3<f64>], centre: &Point3<f64>) -> (f64, Vec<Point3<f64>>) {
     let Some(first) = points.first() else {
         return (0.0, Vec::new());
     };
@@ -459,11 +461,7 @@ fn diameter_candidates(points: &[Point3<f64>]) -> (f64, Vec<Point3<f64>>) {
             if d_sq > best.0 { (d_sq, *p) } else { best }
         })
     };
-    let (lo, hi) = points
-        .iter()
-        .fold((*first, *first), |(lo, hi), p| (lo.inf(p), hi.sup(p)));
-    let centre = nalgebra::center(&lo, &hi);
-    let (r_sq, end) = farthest_from(&centre);
+    let (r_sq, end) = farthest_from(centre);
     let (known_sq, _) = farthest_from(&end);
     let r = r_sq.sqrt();
     // Rounding of the norms is far below this slack; a point kept in excess costs nothing.

@@ -417,14 +417,14 @@ impl Ctx<'_> {
     ) -> Option<TestStats> {
         // Cheap rejection first: a clear non-symmetry needs only a few hundred probe points,
         // whose measurements the full test then goes on from.
-        let first = self.test.capped_distances_below(
+        let (mean, first) = self.test.capped_distances_below(
             r,
             offset,
             CHEAP_PROBES,
             REFINE_CAP,
             2.0 * self.refined_max,
         )?;
-        if first.iter().sum::<f64>() / first.len().max(1) as f64 > 1.5 * self.refined_max {
+        if mean > 1.5 * self.refined_max {
             return None;
         }
         let d = self.watched_distances(r, offset, false, (&first, REFINE_CAP))?;

@@ -15,17 +15,17 @@ const MIN_NEIGHBOURS: usize = 16;
 
 /// The neighbours of `q`: every target point within `radius`, or the [`MIN_NEIGHBOURS`] nearest
 /// when the ball holds fewer. Points closer than 1e-7 (a copy of `q` itself) are left out.
-/// `target` holds the tree's points by id.
+/// `target` holds the tree's points by id; `ball` is scratch space ([`ball_around`]).
 fn neighbours(
     tree: &KdTree<3>,
     target: &[[f32; 3]],
     q: &Vector3<f32>,
     radius: f64,
+    ball: &mut Vec<(f32, Vector3<f64>)>,
     out: &mut Vec<Vector3<f64>>,
 ) {
-    let mut ball = Vec::new();
-    ball_around(tree, q, radius, &mut ball);
-    neighbours_in(tree, target, q, &ball, radius, out);
+    ball_around(tree, q, radius, ball);
+    neighbours_in(tree, target, q, ball, radius, out);
 }
 
 /// Every target point within `radius` of `q` but a copy of `q` itself, with its squared
@@ -204,10 +204,13 @@ pub(crate) fn quadric_noise(
     let picked: Vec<&Vector3<f32>> = queries.iter().step_by(step).collect();
     let mut scatter: Vec<f64> = picked
         .par_iter()
-        .map_init(Vec::new, |buf, q| {
-            neighbours(tree, target, q, radius, buf);
-            quadric_scatter(buf)
-        })
+        .map_init(
+            || (Vec::new(), Vec::new()),
+            |(ball, buf), q| {
+                neighbours(tree, target, q, radius, ball, buf);
+                quadric_scatter(buf)
+            },
+        )
         .flatten()
         .collect();
     if scatter.len() < 10 {
@@ -262,12 +265,12 @@ mod tests {
         let (tree, target) = tree_of(&pts);
         let radii = [0.01, 0.04, 0.08];
         let at = pca_normals_at(&tree, &target, &pts[..300], radii);
-        let mut buf = Vec::new();
+        let (mut ball, mut buf) = (Vec::new(), Vec::new());
         for (k, &r) in radii.iter().enumerate() {
             let one_by_one: Vec<Vector3<f32>> = pts[..300]
                 .iter()
                 .map(|q| {
-                    neighbours(&tree, &target, q, r, &mut buf);
+                    neighbours(&tree, &target, q, r, &mut ball, &mut buf);
                     pca_normal(&buf)
                 })
                 .collect();

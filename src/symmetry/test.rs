@@ -522,9 +522,9 @@ impl SymmetryTest {
             .unwrap_or_else(|partial| partial + abort)
     }
 
-    /// The first `n` probe points' distances capped at `cap` (what [`Self::truncated_mean`]
-    /// averages), or `None` once their mean can no longer end at or below `abort`: a cheap
-    /// first look whose measurements a fuller test can go on from
+    /// The first `n` probe points' distances capped at `cap` and their mean (what
+    /// [`Self::truncated_mean`] gives), or `None` once the mean can no longer end at or below
+    /// `abort`: a cheap first look whose measurements a fuller test can go on from
     /// ([`Self::distances_or_give_up`]).
     pub fn capped_distances_below(
         &self,
@@ -533,21 +533,12 @@ impl SymmetryTest {
         n: usize,
         cap: f64,
         abort: f64,
-    ) -> Option<Vec<f64>> {
-        let (m, shift) = turn_about_line(r, offset);
-        let n = n.min(self.probe.len()).max(1);
-        let budget = abort * n as f64;
-        let mut sum = 0.0;
-        let mut d = Vec::with_capacity(n);
-        for p in self.probe.iter().take(n) {
-            let x = self.nearest_capped(&(m * p + shift), cap);
-            sum += x;
-            if sum > budget {
-                return None;
-            }
-            d.push(x);
-        }
-        Some(d)
+    ) -> Option<(f64, Vec<f64>)> {
+        let mut d = Vec::with_capacity(n.min(self.probe.len()));
+        let mean = self
+            .capped_walk(r, offset, n, cap, abort, |x| d.push(x))
+            .ok()?;
+        Some((mean, d))
     }
 
     /// [`Self::truncated_mean`], or `Err` with the partial mean (the sum so far over `n`) once
@@ -560,15 +551,32 @@ impl SymmetryTest {
         cap: f64,
         abort: f64,
     ) -> Result<f64, f64> {
+        self.capped_walk(r, offset, n, cap, abort, |_| {})
+    }
+
+    /// The walk behind [`Self::truncated_mean_below`] and [`Self::capped_distances_below`]:
+    /// each capped distance of the first `n` moved probe points goes to `record`, and the walk
+    /// stops with `Err` (the partial mean) once the mean can no longer end at or below `abort`.
+    fn capped_walk(
+        &self,
+        r: &UnitQuaternion<f64>,
+        offset: &Vector3<f64>,
+        n: usize,
+        cap: f64,
+        abort: f64,
+        mut record: impl FnMut(f64),
+    ) -> Result<f64, f64> {
         let (m, shift) = turn_about_line(r, offset);
         let n = n.min(self.probe.len()).max(1);
         let budget = abort * n as f64;
         let mut sum = 0.0;
         for p in self.probe.iter().take(n) {
-            sum += self.nearest_capped(&(m * p + shift), cap);
+            let x = self.nearest_capped(&(m * p + shift), cap);
+            sum += x;
             if sum > budget {
                 return Err(sum / n as f64);
             }
+            record(x);
         }
         Ok(sum / n as f64)
     }
