@@ -7,6 +7,12 @@
 //! the k-d tree, bounded by the block's best. Entry points: [`NearGrid::nearest_local`] (nearest
 //! point) and [`NearGrid::nearest_local_distance`] (its distance alone, for the many queries that
 //! need no index).
+//!
+//! The distance-only query reads a second copy of the points merged by threes along y, so that
+//! its block is three runs of memory instead of nine: most queries of the symmetry test find
+//! about a dozen points in their block, and the nine row lookups and loop heads had cost more
+//! than the distances (−15 % CPU time on noisy point clouds). Merging by nines (one run) was
+//! no faster: nine copies of the points no longer stay in cache.
 
 use crate::so3::kdtree::dist2;
 use std::ops::Range;
@@ -25,6 +31,13 @@ pub(crate) struct NearGrid {
     ys: Vec<f32>,
     zs: Vec<f32>,
     ids: Vec<u32>,
+    /// The same points merged by threes along y: "column" cell (x, y, z) holds the points of
+    /// the cells (x, y − 1 … y + 1, z), so a block is three runs of memory instead of nine
+    /// (the distance-only queries, where the order of the points does not matter). Start of
+    /// each column cell in `column_xyz` (`dims` product + 1 entries).
+    column_starts: Vec<u32>,
+    /// The column cells' coordinates, one array per axis.
+    column_xyz: [Vec<f32>; 3],
     /// Chebyshev distance (in coarse cells of `COARSE` × `COARSE` × `COARSE` cells, saturated at
     /// `MAX_RING`) from each coarse cell to the nearest non-empty one: far from the surface a
     /// query is bounded without looking at any point.
@@ -111,6 +124,7 @@ impl NearGrid {
             }
             ids[slot] = i as u32;
         }
+        let (column_starts, column_xyz) = columns(&starts, &xyz, dims);
         let [xs, ys, zs] = xyz;
         let coarse_dims = dims.map(|d| d.div_ceil(COARSE));
         let mut occupied = vec![false; coarse_dims.iter().product::<usize>()];
@@ -134,6 +148,8 @@ impl NearGrid {
             ys,
             zs,
             ids,
+            column_starts,
+            column_xyz,
             ring,
             coarse_dims,
         }
@@ -173,38 +189,44 @@ impl NearGrid {
             Placement::Block { cell, safe2 } => (cell, safe2),
             Placement::Outside { lower2, upper2 } => return Local::outside(lower2, upper2),
         };
+        let [xs, ys, zs] = &self.column_xyz;
         let best = self
-            .block_rows(c)
-            .map(|rows| {
-                min_dist2(
-                    &self.xs[rows.clone()],
-                    &self.ys[rows.clone()],
-                    &self.zs[rows],
-                    q,
-                )
-            })
+            .block_columns(c)
+            .map(|run| min_dist2(&xs[run.clone()], &ys[run.clone()], &zs[run], q))
             .fold(f32::INFINITY, f32::min);
         Local::from_block(best, safe2, best.is_finite().then_some(best))
     }
 
     /// The cell of `q` and how far `q` is from the outside of its 3 × 3 × 3 block, or the bounds
-    /// that the coarse rings give when `q` is off the grid or far from every point.
+    /// that the coarse rings give when `q` is far from every point. A query off the grid is
+    /// placed in the cell nearest to it: every point lies in the grid's box, and no point is
+    /// nearer to `q` than to its projection onto the box.
     #[inline]
     fn place(&self, q: &[f32; 3]) -> Placement {
         let mut c = [0usize; 3];
         // Distance from q to the outside of its block, per axis; the block is clipped to the
         // grid, and nothing lies outside the grid.
         let mut safe = f32::INFINITY;
+        // Squared distance from q to the grid's box.
+        let mut off2 = 0f32;
         for k in 0..3 {
             let t = (q[k] - self.origin[k]) * self.inv_h;
-            // For t ≥ 0 truncation is the floor (and needs no libm call).
-            if !(t >= 0.0 && (t as usize) < self.dims[k]) {
+            if t.is_nan() {
                 return Placement::Outside {
                     lower2: 0.0,
                     upper2: f32::INFINITY,
                 };
             }
-            let ck = t as usize;
+            // For t ≥ 0 truncation is the floor (and needs no libm call); it saturates.
+            let ck = if t < 0.0 {
+                0
+            } else {
+                (t as usize).min(self.dims[k] - 1)
+            };
+            let below = self.origin[k] - q[k];
+            let above = q[k] - (self.origin[k] + self.dims[k] as f32 * self.h);
+            let off = below.max(above).max(0.0);
+            off2 += off * off;
             c[k] = ck;
             if ck >= 2 {
                 safe = safe.min(q[k] - (self.origin[k] + (ck - 1) as f32 * self.h));
@@ -222,13 +244,15 @@ impl NearGrid {
             // lies in a coarse cell k away (within (k + 1)·H·√3, H the coarse cell size).
             let big = COARSE as f32 * self.h;
             let lb = ((k - 1) as f32 * big - slack).max(0.0);
+            // Bounds from the projection of q onto the box, whose cell this is: the lower one
+            // holds for q too, the upper one grows by q's distance from the box.
             let upper2 = if k < MAX_RING {
-                ((k + 1) as f32 * big * 3f32.sqrt() + slack).powi(2)
+                ((k + 1) as f32 * big * 3f32.sqrt() + slack + off2.sqrt() * (1.0 + 1e-6)).powi(2)
             } else {
                 f32::INFINITY
             };
             return Placement::Outside {
-                lower2: lb * lb,
+                lower2: (lb * lb).max(off2 * (1.0 - 1e-6)),
                 upper2,
             };
         }
@@ -274,11 +298,86 @@ impl NearGrid {
     }
 }
 
+impl NearGrid {
+    /// The runs of `column_xyz` that hold the points of the 3 × 3 × 3 block around `cell`: one
+    /// per layer along z, each the three column cells along x about the cell's own row.
+    #[inline]
+    fn block_columns(&self, cell: [usize; 3]) -> impl Iterator<Item = Range<usize>> {
+        let (x0, x1) = (
+            cell[0].saturating_sub(1),
+            (cell[0] + 1).min(self.dims[0] - 1),
+        );
+        let (z0, z1) = (
+            cell[2].saturating_sub(1),
+            (cell[2] + 1).min(self.dims[2] - 1),
+        );
+        let mut runs = [(0u32, 0u32); 3];
+        let mut n = 0;
+        for z in z0..=z1 {
+            let row = (z * self.dims[1] + cell[1]) * self.dims[0];
+            runs[n] = (
+                self.column_starts[row + x0],
+                self.column_starts[row + x1 + 1],
+            );
+            n += 1;
+        }
+        runs.into_iter()
+            .take(n)
+            .map(|(a, b)| a as usize..b as usize)
+    }
+}
+
+/// The points (`xyz`, in cell order with cell starts `starts`) merged by threes along y: column
+/// cell (x, y, z) gets the points of cells (x, y − 1 … y + 1, z) that exist. Returns the column
+/// cells' starts and coordinates.
+fn columns(starts: &[u32], xyz: &[Vec<f32>; 3], dims: [usize; 3]) -> (Vec<u32>, [Vec<f32>; 3]) {
+    let n_cells = starts.len() - 1;
+    let rows_of_y = |y: usize| y.saturating_sub(1)..=(y + 1).min(dims[1] - 1);
+    let cell = |x: usize, y: usize, z: usize| (z * dims[1] + y) * dims[0] + x;
+    let mut column_starts = vec![0u32; n_cells + 1];
+    for z in 0..dims[2] {
+        for y in 0..dims[1] {
+            for x in 0..dims[0] {
+                let count: u32 = rows_of_y(y)
+                    .map(|yy| starts[cell(x, yy, z) + 1] - starts[cell(x, yy, z)])
+                    .sum();
+                column_starts[cell(x, y, z) + 1] = count;
+            }
+        }
+    }
+    for i in 0..n_cells {
+        column_starts[i + 1] += column_starts[i];
+    }
+    let total = column_starts[n_cells] as usize;
+    let mut column_xyz = [(); 3].map(|()| vec![0f32; total]);
+    let mut fill: Vec<u32> = column_starts[..n_cells].to_vec();
+    for z in 0..dims[2] {
+        for y in 0..dims[1] {
+            for x in 0..dims[0] {
+                let c = cell(x, y, z);
+                let points = starts[c] as usize..starts[c + 1] as usize;
+                for i in points {
+                    let p = xyz.each_ref().map(|axis| axis[i]);
+                    // The point joins the columns of its own row and of the rows beside it.
+                    for yy in rows_of_y(y) {
+                        let slot = &mut fill[cell(x, yy, z)];
+                        for (axis, &v) in column_xyz.iter_mut().zip(&p) {
+                            axis[*slot as usize] = v;
+                        }
+                        *slot += 1;
+                    }
+                }
+            }
+        }
+    }
+    (column_starts, column_xyz)
+}
+
 /// Where a query lies relative to the grid.
 enum Placement {
     /// In `cell`, at least sqrt(`safe2`) inside its 3 × 3 × 3 block.
     Block { cell: [usize; 3], safe2: f32 },
-    /// Off the grid or far from every point: only bounds are known.
+    /// Far from every point (or a coordinate not a number): only bounds are known.
     Outside { lower2: f32, upper2: f32 },
 }
 
