@@ -271,18 +271,9 @@ impl NearGrid {
     /// then overlap instead of waiting on one another's scans.
     #[inline]
     fn block_rows(&self, cell: [usize; 3]) -> impl Iterator<Item = Range<usize>> {
-        let (x0, x1) = (
-            cell[0].saturating_sub(1),
-            (cell[0] + 1).min(self.dims[0] - 1),
-        );
-        let (y0, y1) = (
-            cell[1].saturating_sub(1),
-            (cell[1] + 1).min(self.dims[1] - 1),
-        );
-        let (z0, z1) = (
-            cell[2].saturating_sub(1),
-            (cell[2] + 1).min(self.dims[2] - 1),
-        );
+        let (x0, x1) = self.block_span(cell, 0);
+        let (y0, y1) = self.block_span(cell, 1);
+        let (z0, z1) = self.block_span(cell, 2);
         let mut rows = [(0u32, 0u32); 9];
         let mut n = 0;
         for z in z0..=z1 {
@@ -296,21 +287,13 @@ impl NearGrid {
             .take(n)
             .map(|(a, b)| a as usize..b as usize)
     }
-}
 
-impl NearGrid {
     /// The runs of `column_xyz` that hold the points of the 3 × 3 × 3 block around `cell`: one
     /// per layer along z, each the three column cells along x about the cell's own row.
     #[inline]
     fn block_columns(&self, cell: [usize; 3]) -> impl Iterator<Item = Range<usize>> {
-        let (x0, x1) = (
-            cell[0].saturating_sub(1),
-            (cell[0] + 1).min(self.dims[0] - 1),
-        );
-        let (z0, z1) = (
-            cell[2].saturating_sub(1),
-            (cell[2] + 1).min(self.dims[2] - 1),
-        );
+        let (x0, x1) = self.block_span(cell, 0);
+        let (z0, z1) = self.block_span(cell, 2);
         let mut runs = [(0u32, 0u32); 3];
         let mut n = 0;
         for z in z0..=z1 {
@@ -324,6 +307,15 @@ impl NearGrid {
         runs.into_iter()
             .take(n)
             .map(|(a, b)| a as usize..b as usize)
+    }
+
+    /// The first and last cell index of `cell`'s block along axis `k`, clipped to the grid.
+    #[inline]
+    fn block_span(&self, cell: [usize; 3], k: usize) -> (usize, usize) {
+        (
+            cell[k].saturating_sub(1),
+            (cell[k] + 1).min(self.dims[k] - 1),
+        )
     }
 }
 
