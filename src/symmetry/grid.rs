@@ -11,7 +11,8 @@
 //! The distance-only query reads a second copy of the points merged by threes along y, so that
 //! its block is three runs of memory instead of nine: most queries of the symmetry test find
 //! about a dozen points in their block, and the nine row lookups and loop heads had cost more
-//! than the distances (−15 % CPU time on noisy point clouds). Merging by nines (one run) was
+//! than the distances (−16 % CPU time on seed 7's noisy 60 000-point clouds, −4 to −9 % on
+//! T-LESS, its noisy meshes and its noisy 200 000-point clouds). Merging by nines (one run) was
 //! no faster: nine copies of the points no longer stay in cache.
 
 use crate::so3::kdtree::dist2;
